@@ -1,0 +1,44 @@
+"""The exceptions prlle-pin raises, each naming the field, the value and what is allowed."""
+
+from __future__ import annotations
+
+
+class PrlleError(Exception):
+    """Base class of every error raised by prlle-pin."""
+
+
+class ParameterError(PrlleError, ValueError):
+    """A parameter is missing, unknown or outside its allowed range."""
+
+    def __init__(self, field: str, value: object, allowed: str) -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r} is not allowed: expected {allowed}")
+
+
+class DeviceFitError(ParameterError):
+    """The exoskeleton cannot be adjusted to fit the child."""
+
+    def __init__(self, quantity: str, value: float, low: float, high: float, unit: str) -> None:
+        self.low = low
+        self.high = high
+        super().__init__(
+            quantity,
+            value,
+            f"the device's range {low:g}–{high:g} {unit} (the child's {quantity} is "
+            f"{value:.4g} {unit})",
+        )
+
+
+class InertiaError(PrlleError, ValueError):
+    """A link's mass properties do not describe a physical rigid body."""
+
+    def __init__(self, link: str, reason: str) -> None:
+        self.link = link
+        self.reason = reason
+        super().__init__(f"link {link!r} is not a physical rigid body: {reason}")
+
+
+class ModelError(PrlleError):
+    """A generated model failed to load or validate."""

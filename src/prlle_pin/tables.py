@@ -1,0 +1,26 @@
+"""Read the package's data tables (CSV files whose leading ``#`` lines name their source)."""
+
+from __future__ import annotations
+
+import csv
+from functools import lru_cache
+from importlib import resources
+
+
+def data_path(name: str):
+    """Path-like handle to a file in ``prlle_pin/data``."""
+    return resources.files("prlle_pin") / "data" / name
+
+
+def source_lines(name: str) -> list[str]:
+    """The ``#`` header lines of a data table (its source and conventions)."""
+    text = data_path(name).read_text(encoding="utf-8")
+    return [line[1:].strip() for line in text.splitlines() if line.startswith("#")]
+
+
+@lru_cache(maxsize=None)
+def read_table(name: str) -> tuple[dict[str, str], ...]:
+    """The rows of a packaged CSV table as dictionaries of strings."""
+    text = data_path(name).read_text(encoding="utf-8")
+    lines = [line for line in text.splitlines() if line.strip() and not line.startswith("#")]
+    return tuple(csv.DictReader(lines))
