@@ -1,4 +1,4 @@
-"""The paper's exoskeleton: D–H tables (Table 2), link lengths and masses (Table 3), size adjustment."""
+"""The paper's exoskeleton: D–H tables (Table 2), link lengths and masses (Table 3), sizing."""
 
 from __future__ import annotations
 

@@ -188,7 +188,7 @@ def _published_set(name: str, strict: bool) -> ModelParameters:
     if name == "paper":
         notes.append(
             "paper: Table 4's product rows read as I_yz, I_xz, I_xy (erratum 1); the left leg is "
-            "the right leg mirrored through each D-H xz-plane (y -> -y), as the text says it mirrors."
+            "the right leg mirrored through each D-H xz-plane (y -> -y), as the text says."
         )
     legs = {}
     for side in SIDES:
@@ -202,7 +202,9 @@ def _published_set(name: str, strict: bool) -> ModelParameters:
         leg = LegParameters(side, dh_table(side, lengths), tuple(exo), tuple(child), tuple(lumped))
         leg.validate(name)
         legs[side] = leg
-    return ModelParameters(name, legs, gravity=values["right"].get("g", GRAVITY), notes=tuple(notes))
+    return ModelParameters(
+        name, legs, gravity=values["right"].get("g", GRAVITY), notes=tuple(notes)
+    )
 
 
 # -- anthropometric sets ----------------------------------------------------------------------

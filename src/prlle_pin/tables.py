@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import csv
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 
 
@@ -18,7 +18,7 @@ def source_lines(name: str) -> list[str]:
     return [line[1:].strip() for line in text.splitlines() if line.startswith("#")]
 
 
-@lru_cache(maxsize=None)
+@cache
 def read_table(name: str) -> tuple[dict[str, str], ...]:
     """The rows of a packaged CSV table as dictionaries of strings."""
     text = data_path(name).read_text(encoding="utf-8")

@@ -75,16 +75,25 @@ def _link_entries(leg: LegParameters, tree: str) -> list[dict]:
             lateral = 0.0 if i < 2 else 0.07
             visuals.append(_bar(row.a, row.d, 0.015, lateral))
             visuals.append(
-                {"type": "cylinder", "xyz": [0, 0, lateral], "rpy": [0, 0, 0], "radius": 0.03,
-                 "length": 0.03}
+                {
+                    "type": "cylinder",
+                    "xyz": [0, 0, lateral],
+                    "rpy": [0, 0, 0],
+                    "radius": 0.03,
+                    "length": 0.03,
+                }
             )
         elif link.mass > 0.0:
             radius = _segment_radius(link, row.a)
             if i == 4:
                 x = row.a + link.com[0]
                 visuals.append(
-                    {"type": "box", "xyz": [x, 0.0, row.d], "rpy": [row.alpha, 0, 0],
-                     "size": [0.2, 0.05, 0.07]}
+                    {
+                        "type": "box",
+                        "xyz": [x, 0.0, row.d],
+                        "rpy": [row.alpha, 0, 0],
+                        "size": [0.2, 0.05, 0.07],
+                    }
                 )
             else:
                 visuals.append(_bar(row.a, row.d, radius))
@@ -131,8 +140,12 @@ def description(params: ModelParameters, kind: str) -> dict:
     """The xacro ``params`` argument for ``kind``: plain numbers, lists and strings."""
     if kind not in KINDS:
         raise ParameterError("kind", kind, f"one of {', '.join(KINDS)}")
-    trees = {"exoskeleton": ("exo",), "child": ("child",), "coupled": ("exo", "child"),
-             "lumped": ("lumped",)}[kind]
+    trees = {
+        "exoskeleton": ("exo",),
+        "child": ("child",),
+        "coupled": ("exo", "child"),
+        "lumped": ("lumped",),
+    }[kind]
     base_rpy = [float(v) for v in pin.rpy.matrixToRpy(R_PELVIS_DH0)]
     entries = []
     for side in SIDES:
@@ -215,7 +228,10 @@ def load_yourdfpy(urdf: str):
 
     try:
         return yourdfpy.URDF.load(
-            io.StringIO(urdf), build_scene_graph=True, load_meshes=False, build_collision_scene_graph=False
+            io.StringIO(urdf),
+            build_scene_graph=True,
+            load_meshes=False,
+            build_collision_scene_graph=False,
         )
     except Exception as exc:
         raise ModelError(f"yourdfpy could not load the URDF: {exc}") from exc

@@ -1,0 +1,258 @@
+"""The ``prlle`` command line; bad input is one line naming the field, never a traceback."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import __version__
+from .anthropometry import PRESETS, SEXES, Subject
+from .errors import ParameterError, PrlleError
+from .parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, parameter_set
+from .urdf import KINDS, build_urdf, write_atomic
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str) -> None:  # noqa: D102
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _add_source(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("model (one of)")
+    group.add_argument("--params", choices=PUBLISHED_SETS, help="a published parameter set")
+    group.add_argument("--subject", choices=tuple(PRESETS), help="one of the paper's children")
+    group.add_argument("--age", type=float, help="custom child: age [years]")
+    group.add_argument("--sex", choices=SEXES, help="custom child: sex")
+    group.add_argument("--height", type=float, help="custom child: height [m]")
+    group.add_argument("--mass", type=float, help="custom child: body mass [kg]")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse, do not repair, non-physical published inertias",
+    )
+
+
+def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> ModelParameters:
+    custom = {k: getattr(args, k) for k in ("age", "sex", "height", "mass")}
+    given = [k for k, v in custom.items() if v is not None]
+    chosen = [k for k in ("params", "subject") if getattr(args, k)] + (["custom"] if given else [])
+    if len(chosen) > 1:
+        raise ParameterError(
+            "model",
+            " and ".join(chosen),
+            "only one of --params, --subject, or --age/--sex/--height/--mass",
+        )
+    if given:
+        missing = [k for k in custom if custom[k] is None]
+        if missing:
+            raise ParameterError(
+                "--" + missing[0], None, "all of --age, --sex, --height, --mass for a custom child"
+            )
+        source: str | Subject = Subject(**custom, name="custom")
+    else:
+        source = args.params or args.subject or default
+        if source is None:
+            raise ParameterError(
+                "model", None, "--params, --subject or --age/--sex/--height/--mass"
+            )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the repairs are reported from params.notes
+        return parameter_set(source, strict=args.strict)
+
+
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    params = _source(args)
+    text = build_urdf(params, args.kind)
+    if args.out:
+        path = write_atomic(args.out, text)
+        print(f"wrote {args.kind} URDF of {params.name} to {path}", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _info_dict(params: ModelParameters) -> dict:
+    out: dict = {"name": params.name, "gravity_m_s2": params.gravity, "notes": list(params.notes)}
+    if params.subject is not None:
+        s = params.subject
+        out["subject"] = {
+            "age_years": s.age,
+            "sex": s.sex,
+            "height_m": s.height,
+            "mass_kg": s.mass,
+            "leg_length_m": s.leg_length,
+            "upper_leg_length_m": s.upper_leg_length,
+            "lower_leg_length_m": s.lower_leg_length,
+            "foot_length_m": s.foot_length,
+        }
+    if params.device is not None:
+        out["device"] = {
+            "link_lengths_m": list(params.device.lengths),
+            "link_masses_kg": list(params.device.masses),
+            "total_mass_kg": params.device.total_mass,
+        }
+    out["links"] = []
+    for side, leg in params.legs.items():
+        for tree in ("exo", "child", "lumped"):
+            for i, link in enumerate(getattr(leg, tree)):
+                out["links"].append(
+                    {
+                        "side": side,
+                        "tree": tree,
+                        "link": i + 1,
+                        "name": LINK_NAMES[i],
+                        "length_m": leg.dh[i].a,
+                        **link.as_dict(),
+                    }
+                )
+    return out
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    params = _source(args)
+    info = _info_dict(params)
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    print(f"parameter set: {info['name']}")
+    if "subject" in info:
+        s = info["subject"]
+        print(
+            f"subject: {s['sex']}, {s['age_years']:g} years, {s['height_m']:.3f} m, "
+            f"{s['mass_kg']:.2f} kg; leg {s['leg_length_m']:.3f} m (upper "
+            f"{s['upper_leg_length_m']:.3f}, lower {s['lower_leg_length_m']:.3f}), foot "
+            f"{s['foot_length_m']:.3f} m"
+        )
+    if "device" in info:
+        d = info["device"]
+        lengths = ", ".join(f"{x * 1000:.1f}" for x in d["link_lengths_m"])
+        print(f"device: link lengths [mm] {lengths}; total mass {d['total_mass_kg']:.2f} kg")
+    header = (
+        f"{'side':<6}{'tree':<7}{'link':<22}{'a [m]':>8}{'m [kg]':>9}{'cx':>9}{'cy':>9}{'cz':>9}"
+        f"{'Ixx':>11}{'Iyy':>11}{'Izz':>11}{'Ixy':>11}{'Ixz':>11}{'Iyz':>11}"
+    )
+    print("CoM [m] and inertia about the CoM [kg·m²], in D–H frame i")
+    print(header)
+    for r in info["links"]:
+        print(
+            f"{r['side']:<6}{r['tree']:<7}{str(r['link']) + ' ' + r['name']:<22}"
+            f"{r['length_m']:>8.4f}"
+            f"{r['mass']:>9.4f}{r['com_x']:>9.4f}{r['com_y']:>9.4f}{r['com_z']:>9.4f}"
+            + "".join(f"{r[k]:>11.3e}" for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
+        )
+    for note in info["notes"]:
+        print(f"note: {note}")
+    return 0
+
+
+def _vector(text: str | None, name: str, n: int = 5) -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        values = np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise ParameterError(name, text, f"{n} comma-separated numbers") from None
+    if values.shape != (n,):
+        raise ParameterError(name, text, f"{n} comma-separated numbers")
+    return values
+
+
+def _cmd_query(args: argparse.Namespace) -> int:
+    params = _source(args)
+    q = _vector(args.q, "--q")
+    v = _vector(args.v, "--v")
+    a = _vector(args.a, "--a")
+    v = np.zeros(5) if v is None else v
+    if args.backend == "dh":
+        from .dh import DHChain
+
+        leg = DHChain.for_leg(params, args.side)
+    else:
+        from .model import LumpedLeg
+
+        leg = LumpedLeg(params, args.side)
+    result = {
+        "params": params.name,
+        "side": args.side,
+        "backend": args.backend,
+        "q": q.tolist(),
+        "v": v.tolist(),
+        "M": np.asarray(leg.mass_matrix(q)).tolist(),
+        "C": np.asarray(leg.coriolis_matrix(q, v)).tolist(),
+        "G": np.asarray(leg.gravity(q)).tolist(),
+        "bias": np.asarray(leg.bias(q, v)).tolist(),
+        "foot_position": np.asarray(leg.foot_position(q)).tolist(),
+    }
+    if a is not None:
+        result["a"] = a.tolist()
+        result["tau"] = np.asarray(leg.inverse_dynamics(q, v, a)).tolist()
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    np.set_printoptions(precision=6, suppress=False, linewidth=120)
+    print(f"{params.name} {args.side} leg ({args.backend}) at q = {q} rad, v = {v} rad/s")
+    for key, unit in (
+        ("M", "kg·m²"),
+        ("C", "N·m·s"),
+        ("G", "N·m"),
+        ("bias", "N·m"),
+        ("foot_position", "m"),
+        ("tau", "N·m"),
+    ):
+        if key in result:
+            print(f"{key} [{unit}] =\n{np.array(result[key])}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``prlle`` argument parser."""
+    parser = _Parser(prog="prlle", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"prlle-pin {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("urdf", help="write a generated URDF")
+    _add_source(p)
+    p.add_argument("--kind", choices=KINDS, default="lumped")
+    p.add_argument("--out", help="output file (written atomically); stdout if omitted")
+    p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("info", help="the subject, the fitted device and every link")
+    _add_source(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_info)
+
+    p = sub.add_parser("query", help="M, C, G, bias (and τ with --a) at one state")
+    _add_source(p)
+    p.add_argument("--side", choices=("right", "left"), default="right")
+    p.add_argument("--q", required=True, help="joint angles q1,…,q5 [rad]")
+    p.add_argument("--v", help="joint velocities [rad/s] (default 0)")
+    p.add_argument("--a", help="joint accelerations [rad/s²]: also print τ")
+    p.add_argument("--backend", choices=("pinocchio", "dh"), default="pinocchio")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_query)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except PrlleError as exc:
+        print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,47 @@
+"""Shared fixtures: parameter sets (built once) and the optional ../shared/reference folder."""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import pytest
+
+from prlle_pin import parameter_set
+
+REPO = Path(__file__).resolve().parents[1]
+ALL_SETS = ("paper", "plle-sim", "girl8", "boy10", "boy12")
+
+
+def reference_dir() -> Path | None:
+    """The authors' reference numbers beside the checkout, if present."""
+    candidates = [os.environ.get("PRLLE_REFERENCE"), REPO.parent / "shared" / "reference"]
+    for c in candidates:
+        if c and (Path(c) / "plle_sim_right_samples.csv").is_file():
+            return Path(c)
+    return None
+
+
+@pytest.fixture(scope="session")
+def reference() -> Path:
+    path = reference_dir()
+    if path is None:
+        pytest.skip("../shared/reference (the authors' PLLE-Sim numbers) is not available")
+    return path
+
+
+_CACHE: dict = {}
+
+
+def params_for(name: str):
+    if name not in _CACHE:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _CACHE[name] = parameter_set(name)
+    return _CACHE[name]
+
+
+@pytest.fixture(params=ALL_SETS, scope="session")
+def any_params(request):
+    return params_for(request.param)

@@ -1,0 +1,66 @@
+import json
+import subprocess
+import sys
+
+import pinocchio as pin
+import pytest
+
+from prlle_pin.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "prlle_pin.cli", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("source", [["--params", "paper"], ["--params", "plle-sim"], ["--subject", "girl8"], ["--subject", "boy10"], ["--subject", "boy12"]])
+@pytest.mark.parametrize("kind", ["exoskeleton", "child", "coupled", "lumped"])
+def test_urdf_command_writes_a_loadable_file(tmp_path, source, kind):
+    """`prlle urdf` writes every kind for every set, and Pinocchio loads it."""
+    out = tmp_path / "m.urdf"
+    assert main(["urdf", *source, "--kind", kind, "--out", str(out)]) == 0
+    assert pin.buildModelFromUrdf(str(out)).nq == (20 if kind == "coupled" else 10)
+
+
+def test_custom_child_from_the_shell(tmp_path):
+    """A custom child given by age, sex, height and mass gets a URDF."""
+    out = tmp_path / "c.urdf"
+    assert main(["urdf", "--age", "9", "--sex", "female", "--height", "1.30", "--mass", "27", "--out", str(out)]) == 0
+    assert out.read_text().startswith("<?xml")
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["urdf", "--age", "9", "--sex", "male", "--height", "1.00", "--mass", "20"], "height"),
+        (["urdf", "--age", "12", "--sex", "male", "--height", "1.70", "--mass", "50"], "height"),
+        (["urdf", "--age", "9", "--sex", "male", "--height", "1.30", "--mass", "-5"], "mass"),
+        (["urdf", "--subject", "girl9"], "--subject"),
+        (["urdf", "--age", "9", "--sex", "male"], "--height"),
+        (["info", "--params", "plle-sim", "--subject", "boy10"], "only one of"),
+        (["query", "--q", "1,2"], "--q"),
+    ],
+)
+def test_bad_input_is_one_line_naming_the_field(args, needle):
+    """Bad input exits non-zero with a single line that names the field, and no traceback."""
+    result = run(*args)
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert needle in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_info_json_lists_subject_device_and_every_link(capsys):
+    """`prlle info --subject boy10 --json` has the subject, the device and 30 links."""
+    assert main(["info", "--subject", "boy10", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["subject"]["mass_kg"] == 38.0
+    assert info["device"]["total_mass_kg"] == pytest.approx(16.66, abs=0.005)
+    assert len(info["links"]) == 2 * 3 * 5
+
+
+def test_info_table_prints_every_link(capsys):
+    """The text table of `prlle info` has a row per side, tree and link."""
+    assert main(["info", "--subject", "boy10"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("right exo") == 5 and out.count("left  lumped") == 5
