@@ -211,6 +211,36 @@ def _cmd_query(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .metrics import passive_metrics
+    from .plots import figure6
+    from .simulate import Disturbance, simulate_passive
+
+    params = _source(args)
+    disturbance = Disturbance(seed=args.seed) if args.disturbance else None
+    result = simulate_passive(
+        params,
+        plant=args.plant,
+        duration=args.duration,
+        dt=args.dt,
+        kp=args.kp,
+        kd=args.kd,
+        disturbance=disturbance,
+        progress=sys.stderr.isatty(),
+    )
+    out = result.save(args.out, fmt=args.format)
+    metrics = passive_metrics(result)
+    write_atomic(out / "metrics.json", json.dumps(metrics, indent=2))
+    if not args.no_plots:
+        figure6(result, out)
+    rms = metrics["rms_tracking_error_deg"]
+    for side in ("right", "left"):
+        row = ", ".join(f"{j} {rms[side][j]:.4f}" for j in ("hip_frontal", "hip_sagittal", "knee", "ankle"))
+        print(f"{side} RMS tracking error [deg]: {row}")
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``prlle`` argument parser."""
     parser = _Parser(prog="prlle", description=__doc__)
@@ -237,6 +267,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("pinocchio", "dh"), default="pinocchio")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_query)
+
+    p = sub.add_parser("simulate", help="run a scenario and write its result, metrics and figures")
+    scenarios = p.add_subparsers(dest="scenario", required=True, parser_class=_Parser)
+    p = scenarios.add_parser("passive", help="the exoskeleton supplies every torque (Section 4.1)")
+    _add_source(p)
+    p.add_argument("--plant", default="lumped", help="lumped (the paper's Simulink model)")
+    p.add_argument("--disturbance", action="store_true", help="white noise on the right leg, 15-20 s")
+    p.add_argument("--seed", type=int, default=23341, help="seed of the disturbance")
+    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--dt", type=float, default=0.01, help="RK4 step [s]")
+    p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
+    p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--out", required=True, help="output directory")
+    p.set_defaults(func=_cmd_simulate)
     return parser
 
 

@@ -204,10 +204,13 @@ class DHChain:
         # ∂Jv[k, j]/∂q_i = z_i × Jv[k, j] (i < j: the whole column turns with joint i)
         #                 + z_j × Jv[k, i] (j ≤ i ≤ k: only the CoM moves, about z_i)
         turn = _cross(z_i, jv[:, None, :, :, :]) * self._before[None, :, None, :, None]
-        slide = _cross(
-            axes[:, None, None, :, :],  # z_j, (B, 1, 1, j, 3)
-            np.swapaxes(jv, 1, 2)[:, :, :, None, :],  # Jv[k, i] as (B, i, k, 1, 3)
-        ) * self._moves.T[None, :, None, :, None]
+        slide = (
+            _cross(
+                axes[:, None, None, :, :],  # z_j, (B, 1, 1, j, 3)
+                np.swapaxes(jv, 1, 2)[:, :, :, None, :],  # Jv[k, i] as (B, i, k, 1, 3)
+            )
+            * self._moves.T[None, :, None, :, None]
+        )
         djv = turn + slide  # (B, i, k, j, 3)
         # ∂Jw[k, j]/∂q_i = z_i × z_j for i < j ≤ k
         djw = _cross(z_i, jw[:, None, :, :, :]) * self._before[None, :, None, :, None]

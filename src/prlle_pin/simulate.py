@@ -1,0 +1,242 @@
+"""Fixed-step RK4 (the paper's ode4) simulation of the passive scenario; returns `SimulationResult`.
+
+Each RK4 stage evaluates the controller and the plant at the stage's state and time, as the
+authors' Simulink model does (the controller is part of the continuous system). Both legs are
+integrated together in one Pinocchio model: the legs are independent (block-diagonal M), so one
+RNEA and one ABA call serve both legs, identical to one call per leg.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pinocchio as pin
+from tqdm import tqdm
+
+from . import __version__
+from .control import ComputedTorqueController
+from .device import JOINTS, SIDES
+from .errors import ParameterError, PrlleError
+from .parameters import ModelParameters
+from .result import SimulationResult
+from .urdf import build_urdf, load_pinocchio, tree_prefix
+
+PLANTS = ("lumped",)
+#: A joint speed above this [rad/s] is taken as divergence.
+MAX_SPEED = 1e3
+
+
+class SimulationDivergedError(PrlleError):
+    """The state left the physical range; the message names the time, leg and joint."""
+
+    def __init__(self, t: float, side: str, joint: str, value: float) -> None:
+        self.t, self.side, self.joint, self.value = t, side, joint, value
+        super().__init__(
+            f"simulation diverged at t = {t:.3f} s: {side} {joint} speed {value:.3g} rad/s "
+            f"(limit {MAX_SPEED:g})"
+        )
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """The paper's band-limited white-noise torque on one leg (Simulink's block, reproducible).
+
+    A zero-order-held Gaussian sequence of standard deviation ``std`` [N·m] (noise power
+    0.001 at sample time 0.1 s gives std √(0.001/0.1) = 0.1), switched on for start < t < stop
+    and scaled per joint.
+
+    Attributes:
+        start: Switch-on time [s].
+        stop: Switch-off time [s].
+        sample_time: Hold time of each noise sample [s].
+        std: Standard deviation of the unit signal [N·m].
+        scale: Per-joint factors (hip frontal, hip transverse, hip sagittal, knee, ankle).
+        side: The disturbed leg.
+        seed: Seed of the noise generator.
+    """
+
+    start: float = 15.0
+    stop: float = 20.0
+    sample_time: float = 0.1
+    std: float = 0.1
+    scale: tuple[float, ...] = (0.1, 1.0, 8.0, 8.0, 0.1)
+    side: str = "right"
+    seed: int = 23341
+
+    def torque(self, t: np.ndarray) -> np.ndarray:
+        """Disturbance torques (len(t), 5) [N·m] at times ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        index = np.floor(t / self.sample_time + 1e-9).astype(int)
+        noise = np.random.default_rng(self.seed).normal(0.0, self.std, int(index.max()) + 1)
+        gate = (t > self.start) & (t < self.stop)
+        return (noise[index] * gate)[:, None] * np.asarray(self.scale)[None, :]
+
+
+def _check_positive(name: str, value: float) -> float:
+    try:
+        ok = float(value) > 0.0 and np.isfinite(float(value))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ParameterError(name, value, "a positive number of seconds")
+    return float(value)
+
+
+class LumpedPlant:
+    """Both lumped legs in one fixed-base Pinocchio model (10 joints).
+
+    Attributes:
+        model: The `pinocchio.Model`.
+        index: For each (side, joint) in SIDES × JOINTS order, its index in q and v.
+    """
+
+    def __init__(self, params: ModelParameters) -> None:
+        self.params = params
+        self.model = load_pinocchio(build_urdf(params, "lumped"))
+        self.model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+        self.data = self.model.createData()
+        self.index = np.array(
+            [
+                self.model.idx_vs[self.model.getJointId(tree_prefix(side, "lumped") + joint)]
+                for side in SIDES
+                for joint in JOINTS
+            ]
+        )
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ [rad/s²] by ABA."""
+        return pin.aba(self.model, self.data, q, v, tau)
+
+
+def simulate_passive(
+    params: ModelParameters,
+    *,
+    gait=None,
+    plant: str = "lumped",
+    duration: float = 30.0,
+    dt: float = 0.01,
+    kp: float | np.ndarray = 25.0,
+    kd: float | np.ndarray | None = None,
+    disturbance: Disturbance | None = None,
+    progress: bool = False,
+) -> SimulationResult:
+    """The passive-user scenario: the exoskeleton supplies every torque, the child none.
+
+    Args:
+        params: Parameter set of plant and controller.
+        gait: A `GaitTrajectory` (default: the paper's gait).
+        plant: ``"lumped"``.
+        duration: Simulated time [s].
+        dt: RK4 step [s].
+        kp: Proportional gain(s) of the computed torque controller [1/s²].
+        kd: Derivative gain(s) [1/s]; default 2√kp.
+        disturbance: Optional torque disturbance (see `Disturbance`).
+        progress: Show a progress bar.
+
+    Returns:
+        One row per step from t = 0 to ``duration``, q(0) = 0, q̇(0) = 0.
+
+    Raises:
+        ParameterError: Unknown plant, non-positive dt or duration.
+        SimulationDivergedError: The state blew up (time, leg and joint named).
+    """
+    if plant not in PLANTS:
+        raise ParameterError("plant", plant, f"one of {', '.join(PLANTS)}")
+    dt = _check_positive("dt", dt)
+    duration = _check_positive("duration", duration)
+    if gait is None:
+        from .gait import GaitTrajectory
+
+        gait = GaitTrajectory.paper()
+    sim = LumpedPlant(params)
+    ctc = ComputedTorqueController(sim.model, kp, kd)
+    n = int(round(duration / dt))
+    nv = sim.model.nv
+    idx = sim.index
+
+    # desired trajectory and disturbance on the half-step grid, in the model's joint order
+    grid = np.arange(2 * n + 1) * (dt / 2.0)
+    qd, vd, ad = (np.zeros((len(grid), nv)) for _ in range(3))
+    for s, side in enumerate(SIDES):
+        q_s, v_s, a_s = gait.desired(grid, side)
+        cols = idx[5 * s : 5 * s + 5]
+        qd[:, cols], vd[:, cols], ad[:, cols] = q_s, v_s, a_s
+    dist = np.zeros((len(grid), nv))
+    if disturbance is not None:
+        side_index = SIDES.index(disturbance.side)
+        dist[:, idx[5 * side_index : 5 * side_index + 5]] = disturbance.torque(grid)
+
+    def f(q, v, j):
+        tau = ctc(q, v, qd[j], vd[j], ad[j]) + dist[j]
+        return sim.acceleration(q, v, tau), tau
+
+    q = np.zeros(nv)
+    v = np.zeros(nv)
+    log_q, log_v, log_a, log_tau = (np.empty((n + 1, nv)) for _ in range(4))
+    h = dt
+    for k in tqdm(range(n + 1), disable=not progress, desc="passive", unit="step", mininterval=0.25):
+        j = 2 * k
+        a1, tau1 = f(q, v, j)
+        log_q[k], log_v[k], log_a[k], log_tau[k] = q, v, a1, tau1
+        if k == n:
+            break
+        q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
+        a2, _ = f(q2, v2, j + 1)
+        q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
+        a3, _ = f(q3, v3, j + 1)
+        q4, v4 = q + h * v3, v + h * a3
+        a4, _ = f(q4, v4, j + 2)
+        q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        speed = np.abs(v)
+        if not speed.max() < MAX_SPEED:  # also catches NaN
+            worst = int(np.argmax(np.where(np.isfinite(speed), speed, np.inf)))
+            slot = int(np.where(idx == worst)[0][0])
+            raise SimulationDivergedError((k + 1) * h, SIDES[slot // 5], JOINTS[slot % 5], speed[worst])
+
+    t = np.arange(n + 1) * dt
+    arrays: dict[str, np.ndarray] = {}
+    for s, side in enumerate(SIDES):
+        for jn, joint in enumerate(JOINTS):
+            c = idx[5 * s + jn]
+            key = f"{side}.{joint}."
+            arrays[key + "q"], arrays[key + "v"], arrays[key + "a"] = log_q[:, c], log_v[:, c], log_a[:, c]
+            arrays[key + "q_desired"] = qd[::2, c]
+            arrays[key + "v_desired"] = vd[::2, c]
+            arrays[key + "a_desired"] = ad[::2, c]
+            arrays[key + "tau_exo"] = log_tau[:, c]
+            arrays[key + "tau_child"] = np.zeros(n + 1)
+        foot = _foot_points(sim, log_q, side)
+        for axis, values in zip("xyz", foot.T, strict=True):
+            arrays[f"{side}.foot.{axis}"] = values
+    metadata = {
+        "scenario": "passive",
+        "parameter_set": params.name,
+        "subject": asdict(params.subject) if params.subject else None,
+        "plant": plant,
+        "kp": ctc.kp.tolist(),
+        "kd": ctc.kd.tolist(),
+        "dt": dt,
+        "duration": duration,
+        "integrator": "rk4",
+        "disturbance": asdict(disturbance) if disturbance else None,
+        "seed": disturbance.seed if disturbance else None,
+        "gait": getattr(gait, "description", "paper"),
+        "package_version": __version__,
+        "notes": list(params.notes),
+    }
+    return SimulationResult.from_arrays(t, arrays, metadata, child_joints=False)
+
+
+def _foot_points(sim: LumpedPlant, log_q: np.ndarray, side: str) -> np.ndarray:
+    model, data = sim.model, sim.model.createData()
+    prefix = tree_prefix(side, "lumped")
+    base, foot = model.getFrameId(prefix + "dh0"), model.getFrameId(prefix + "dh5")
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    base_inv = data.oMf[base].inverse()
+    out = np.empty((len(log_q), 3))
+    for k, q in enumerate(log_q):
+        pin.forwardKinematics(model, data, q)
+        out[k] = base_inv.act(pin.updateFramePlacement(model, data, foot).translation)
+    return out
