@@ -188,7 +188,7 @@ def test_closed_cycle_and_given_cycle_duration(tmp_path):
         GaitTrajectory.from_csv(open_path, units="rad", cycle_duration=9.0)
     bad = [r[:] for r in rows]
     bad[-1][3] = "0.5"
-    with pytest.raises(GaitError, match=r"row 41.*column 'left\.knee'.*closes the cycle"):
+    with pytest.raises(GaitError, match=r"row 41 \(line 42\), column 'knee'.*closes the cycle"):
         GaitTrajectory.from_csv(write_csv(tmp_path / "bad.csv", ["t", *LEFT_JOINTS], bad),
                                 units="rad", cycle_duration=10.0)
 
@@ -260,7 +260,7 @@ def test_bad_options_are_refused_by_name(tmp_path):
 def test_butterworth_barely_changes_paper_gait_but_removes_10hz_wiggle(tmp_path):
     """The 1.5 Hz zero-lag filter moves the smooth paper gait < 1° yet cuts a 10 Hz wiggle to < 5 %."""
     filtered = GaitTrajectory.paper(butterworth=True)
-    assert filtered.cutoff_hz == 1.5
+    assert filtered.cutoff_hz == 1.5 and "butterworth 1.5 Hz" in filtered.description
     t = np.linspace(0, 10, 2001)
     for side in SIDES:
         assert max_deg(filtered.desired(t, side)[0] - PAPER.desired(t, side)[0]) < 1.0
@@ -311,3 +311,19 @@ def test_paper_gait_matches_the_authors_desired_table():
         for j, joint in enumerate(JOINTS):
             ref = data[f"{prefix}_{names[joint]}_pos_rad"]
             assert max_deg(q[:, j] - ref) < 0.02, (side, joint)
+
+
+def test_from_samples_equals_from_csv_and_names_bad_rows():
+    """In-memory samples give the same gait as the CSV path, and a bad time row is named by number."""
+    t = np.arange(40) * 0.25
+    q = PAPER.desired(t, "left")[0]
+    gait = GaitTrajectory.from_samples(t, q)
+    tt = np.linspace(0, 10, 301)
+    assert gait.period == pytest.approx(10.0)
+    assert max_deg(gait.desired(tt, "right")[0] - PAPER.desired(tt, "right")[0]) < 0.05
+    t_bad = t.copy()
+    t_bad[9] = t_bad[8]
+    with pytest.raises(GaitError, match=r"samples, row 10, column 't': time is not increasing"):
+        GaitTrajectory.from_samples(t_bad, q)
+    with pytest.raises(ParameterError, match=r"shape"):
+        GaitTrajectory.from_samples(t, q[:, :4])

@@ -5,8 +5,8 @@ import pytest
 
 from prlle_pin import ParameterError
 from prlle_pin.cli import main
-from prlle_pin.dh import DHChain
 from prlle_pin.device import JOINTS
+from prlle_pin.dh import DHChain
 from prlle_pin.metrics import passive_metrics, rms_tracking_error_deg
 from prlle_pin.result import SimulationResult, columns
 from prlle_pin.simulate import Disturbance, SimulationDivergedError, simulate_passive

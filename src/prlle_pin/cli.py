@@ -235,7 +235,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         figure6(result, out)
     rms = metrics["rms_tracking_error_deg"]
     for side in ("right", "left"):
-        row = ", ".join(f"{j} {rms[side][j]:.4f}" for j in ("hip_frontal", "hip_sagittal", "knee", "ankle"))
+        row = ", ".join(
+            f"{j} {rms[side][j]:.4f}" for j in ("hip_frontal", "hip_sagittal", "knee", "ankle")
+        )
         print(f"{side} RMS tracking error [deg]: {row}")
     print(f"wrote {out}")
     return 0
@@ -273,7 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = scenarios.add_parser("passive", help="the exoskeleton supplies every torque (Section 4.1)")
     _add_source(p)
     p.add_argument("--plant", default="lumped", help="lumped (the paper's Simulink model)")
-    p.add_argument("--disturbance", action="store_true", help="white noise on the right leg, 15-20 s")
+    p.add_argument(
+        "--disturbance", action="store_true", help="white noise on the right leg, 15-20 s"
+    )
     p.add_argument("--seed", type=int, default=23341, help="seed of the disturbance")
     p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
     p.add_argument("--dt", type=float, default=0.01, help="RK4 step [s]")

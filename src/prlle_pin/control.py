@@ -1,4 +1,4 @@
-"""Computed torque control, Eq. (11): τ = M(q)(q̈_d + K_d ė + K_p e) + C(q, q̇) q̇ + G(q), by one RNEA."""
+"""Computed torque control, Eq. (11): τ = M(q)(q̈_d + K_d ė + K_p e) + C(q, q̇) q̇ + G(q)."""
 
 from __future__ import annotations
 

@@ -39,11 +39,19 @@ Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class GaitError(ParameterError):
-    """A gait file cannot be read: names the file, and where known the row, column and value."""
+    """Gait samples cannot be used: names the file, and where known the row, column and value.
+
+    Attributes:
+        source: The file (or the description of in-memory samples).
+        problem: What is wrong.
+        row: 1-based data row (header and comment lines not counted), or None.
+        line: 1-based line of the file, or None.
+        column: Column name, or None.
+    """
 
     def __init__(
         self,
-        path: str,
+        source: str,
         problem: str,
         *,
         row: int | None = None,
@@ -51,12 +59,12 @@ class GaitError(ParameterError):
         column: str | None = None,
         value: object = None,
     ) -> None:
-        self.path = path
+        self.source = source
         self.row = row
         self.line = line
         self.column = column
         self.problem = problem
-        where = [str(path)]
+        where = [str(source)]
         if row is not None:
             where.append(f"row {row}" + (f" (line {line})" if line is not None else ""))
         elif line is not None:
@@ -228,7 +236,7 @@ class GaitTrajectory:
         """Wrap one evaluator per leg; use the class-method constructors instead.
 
         Args:
-            evaluators: ``side -> f(t) -> (q, v, a)`` for 1-D ``t`` [s], arrays (N, 5).
+            evaluators: ``side ->`` a private evaluator (``f(t)`` → (N, 15) = [q | v | a]).
             period: Cycle duration [s].
             source: Where the trajectory comes from (shown by ``repr``).
             cutoff_hz: Butterworth cut-off applied [Hz], or None if unfiltered.
@@ -241,9 +249,14 @@ class GaitTrajectory:
         self.source = source
         self.cutoff_hz = cutoff_hz
 
-    def __repr__(self) -> str:
+    @property
+    def description(self) -> str:
+        """One line naming the source, the period [s] and the filter, e.g. for result metadata."""
         filt = "" if self.cutoff_hz is None else f", butterworth {self.cutoff_hz:g} Hz"
-        return f"GaitTrajectory({self.source}, period {self._period:g} s{filt})"
+        return f"{self.source}, period {self._period:g} s{filt}"
+
+    def __repr__(self) -> str:
+        return f"GaitTrajectory({self.description})"
 
     # -- constructors -------------------------------------------------------------------------
 
@@ -328,16 +341,15 @@ class GaitTrajectory:
             The trajectory; time as in ``t`` (the cycle repeats from t_first).
 
         Raises:
-            ParameterError: Too few samples, a non-increasing time, bad shapes or options.
+            GaitError: Too few samples, a non-finite value, a non-increasing time (the message
+                names ``source`` and the 1-based row), a bad closing sample.
+            ParameterError: Bad shapes or options.
         """
 
         def fail(
             problem: str, row: int | None = None, column: str | None = None, value: object = None
         ) -> None:
-            field = "t" if column is None else f"angles[{column!r}]"
-            if row is not None:
-                field += f" at sample {row}"
-            raise ParameterError(field, value, problem)
+            raise GaitError(source, problem, row=row, column=column, value=value)
 
         return cls._build(
             t, angles, side=side, mirror=mirror, cycle_duration=cycle_duration,
@@ -385,14 +397,16 @@ class GaitTrajectory:
             GaitError: The file is empty or has no header, lacks required columns (the
                 message lists the missing and the present ones), has a cell that is not a
                 finite number, fewer than 8 samples, a non-increasing time, a last row at
-                t_first + cycle_duration that does not repeat the first, or rows too short.
+                t_first + cycle_duration that does not repeat the first, rows too short, or
+                is not UTF-8 text.
             ParameterError: A bad option (units, side, cycle_duration, cutoff_hz).
+            OSError: The file cannot be read.
         """
         if units not in _UNITS:
             raise ParameterError("units", units, f"one of {', '.join(map(repr, _UNITS))}")
         _check_side(side)
         name = str(path)
-        t, angles, lines = _read_gait_csv(Path(path), side)
+        t, angles, lines, names = _read_gait_csv(Path(path), side)
         values = np.concatenate(list(angles.values()))
         if units == "deg" or (units == "auto" and np.abs(values).max(initial=0.0) > 2 * np.pi):
             unit = "deg"
@@ -404,6 +418,8 @@ class GaitTrajectory:
             problem: str, row: int | None = None, column: str | None = None, value: object = None
         ) -> None:
             line = None if row is None else lines[row - 1]
+            leg, _, joint = (column or "").partition(".")
+            column = names.get(leg, {}).get(joint, column)  # the file's own column name
             raise GaitError(name, problem, row=row, line=line, column=column, value=value)
 
         if len(angles) == 1:
@@ -613,13 +629,19 @@ class GaitTrajectory:
 
 def _read_gait_csv(
     path: Path, side: str
-) -> tuple[np.ndarray, dict[str, np.ndarray], list[int]]:
-    """Parse a gait CSV: (t [s], ``side -> (N, 5)`` angles in file units, file line of each row).
+) -> tuple[np.ndarray, dict[str, np.ndarray], list[int], dict[str, dict[str, str]]]:
+    """Parse a gait CSV.
 
-    Only the legs the file gives are returned (one, or both if both are prefixed).
+    Returns:
+        t [s]; ``side -> (N, 5)`` angles in the file's unit for the legs the file gives (one,
+        or both if both are prefixed); the file line of each data row; ``side -> joint ->
+        column name`` as in the header.
     """
     name = str(path)
-    text = path.read_text(encoding="utf-8-sig")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise GaitError(name, f"is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     records = [
         (number, line)
         for number, line in enumerate(text.splitlines(), start=1)
@@ -711,7 +733,7 @@ def _read_gait_csv(
             if joint in columns[s]:
                 q[:, j] = data[columns[s][joint]]
         angles[s] = q
-    return data["t"], angles, lines
+    return data["t"], angles, lines, {s: columns[s] for s in legs}
 
 
 def _is_number(text: str) -> bool:

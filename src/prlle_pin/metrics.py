@@ -8,13 +8,19 @@ from .device import JOINTS, SIDES
 from .result import BRACE_NAMES, SimulationResult
 
 
+def _window(result: SimulationResult, start: float) -> np.ndarray:
+    """Rows with t ≥ start, or every row if the run is shorter than ``start``."""
+    keep = result.t >= start
+    return keep if np.any(keep) else np.ones_like(keep)
+
+
 def _per_joint(values: np.ndarray) -> dict[str, float]:
     return {joint: float(x) for joint, x in zip(JOINTS, values, strict=True)}
 
 
 def rms_tracking_error_deg(result: SimulationResult, start: float = 0.0) -> dict:
     """RMS of q_desired − q per side and joint [deg], over t ≥ ``start`` [s] (Table 5)."""
-    keep = result.t >= start
+    keep = _window(result, start)
     out = {}
     for side in SIDES:
         e = result.joints(side, "q_desired")[keep] - result.joints(side, "q")[keep]
@@ -47,7 +53,7 @@ def peak_brace_forces(result: SimulationResult) -> dict:
 
 def step_length_and_height(result: SimulationResult, start: float = 0.0) -> dict:
     """Range of the foot point forwards (−z₀) and upwards (y₀) per side [m], over t ≥ ``start``."""
-    keep = result.t >= start
+    keep = _window(result, start)
     out = {}
     for side in SIDES:
         foot = result.foot(side)[keep]

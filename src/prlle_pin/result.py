@@ -95,8 +95,12 @@ class SimulationResult:
                 import pyarrow as pa
                 import pyarrow.parquet as pq
 
-                pq.write_table(pa.table({n: self.series[n] for n in names}), tmp / "timeseries.parquet")
-            (tmp / "metadata.json").write_text(json.dumps(self.metadata, indent=2), encoding="utf-8")
+                pq.write_table(
+                    pa.table({n: self.series[n] for n in names}), tmp / "timeseries.parquet"
+                )
+            (tmp / "metadata.json").write_text(
+                json.dumps(self.metadata, indent=2), encoding="utf-8"
+            )
             target.mkdir(exist_ok=True)
             for item in tmp.iterdir():
                 os.replace(item, target / item.name)
@@ -110,7 +114,9 @@ class SimulationResult:
         source = Path(directory)
         meta_path = source / "metadata.json"
         if not meta_path.is_file():
-            raise ParameterError("result", str(source), "a directory written by SimulationResult.save")
+            raise ParameterError(
+                "result", str(source), "a directory written by SimulationResult.save"
+            )
         metadata = json.loads(meta_path.read_text(encoding="utf-8"))
         if (source / "timeseries.parquet").is_file() and not (source / "timeseries.csv").is_file():
             import pyarrow.parquet as pq
@@ -133,5 +139,7 @@ class SimulationResult:
         n = len(t)
         series = {"t": np.asarray(t, dtype=float)}
         for name in columns(child_joints)[1:]:
-            series[name] = np.asarray(arrays[name], dtype=float) if name in arrays else np.full(n, np.nan)
+            series[name] = (
+                np.asarray(arrays[name], dtype=float) if name in arrays else np.full(n, np.nan)
+            )
         return cls(series, metadata)

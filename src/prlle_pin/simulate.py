@@ -175,7 +175,9 @@ def simulate_passive(
     v = np.zeros(nv)
     log_q, log_v, log_a, log_tau = (np.empty((n + 1, nv)) for _ in range(4))
     h = dt
-    for k in tqdm(range(n + 1), disable=not progress, desc="passive", unit="step", mininterval=0.25):
+    for k in tqdm(
+        range(n + 1), disable=not progress, desc="passive", unit="step", mininterval=0.25
+    ):
         j = 2 * k
         a1, tau1 = f(q, v, j)
         log_q[k], log_v[k], log_a[k], log_tau[k] = q, v, a1, tau1
@@ -193,7 +195,9 @@ def simulate_passive(
         if not speed.max() < MAX_SPEED:  # also catches NaN
             worst = int(np.argmax(np.where(np.isfinite(speed), speed, np.inf)))
             slot = int(np.where(idx == worst)[0][0])
-            raise SimulationDivergedError((k + 1) * h, SIDES[slot // 5], JOINTS[slot % 5], speed[worst])
+            raise SimulationDivergedError(
+                (k + 1) * h, SIDES[slot // 5], JOINTS[slot % 5], speed[worst]
+            )
 
     t = np.arange(n + 1) * dt
     arrays: dict[str, np.ndarray] = {}
@@ -201,7 +205,11 @@ def simulate_passive(
         for jn, joint in enumerate(JOINTS):
             c = idx[5 * s + jn]
             key = f"{side}.{joint}."
-            arrays[key + "q"], arrays[key + "v"], arrays[key + "a"] = log_q[:, c], log_v[:, c], log_a[:, c]
+            arrays[key + "q"], arrays[key + "v"], arrays[key + "a"] = (
+                log_q[:, c],
+                log_v[:, c],
+                log_a[:, c],
+            )
             arrays[key + "q_desired"] = qd[::2, c]
             arrays[key + "v_desired"] = vd[::2, c]
             arrays[key + "a_desired"] = ad[::2, c]
