@@ -17,6 +17,7 @@ from tqdm import tqdm
 from . import __version__
 from .control import ComputedTorqueController
 from .device import JOINTS, SIDES
+from .dh import foot_position_closed_form
 from .errors import ParameterError, PrlleError
 from .parameters import ModelParameters
 from .result import SimulationResult
@@ -238,13 +239,8 @@ def simulate_passive(
 
 
 def _foot_points(sim: LumpedPlant, log_q: np.ndarray, side: str) -> np.ndarray:
-    model, data = sim.model, sim.model.createData()
-    prefix = tree_prefix(side, "lumped")
-    base, foot = model.getFrameId(prefix + "dh0"), model.getFrameId(prefix + "dh5")
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    base_inv = data.oMf[base].inverse()
-    out = np.empty((len(log_q), 3))
-    for k, q in enumerate(log_q):
-        pin.forwardKinematics(model, data, q)
-        out[k] = base_inv.act(pin.updateFramePlacement(model, data, foot).translation)
-    return out
+    """Foot point in D–H frame 0 for every logged row, by the vectorised Eqs. (3)–(5)."""
+    s = SIDES.index(side)
+    q = log_q[:, sim.index[5 * s : 5 * s + 5]]
+    leg = sim.params.leg(side)
+    return foot_position_closed_form(q, leg.lengths, side, d1=leg.dh[0].d)

@@ -180,8 +180,14 @@ def _plain(value):
     return value
 
 
+_URDF_CACHE: dict[tuple[int, str], tuple[ModelParameters, str]] = {}
+_URDF_CACHE_SIZE = 32
+
+
 def build_urdf(params: ModelParameters, kind: str = "lumped") -> str:
     """Render the URDF of ``kind`` (exoskeleton, child, coupled, lumped) for both legs.
+
+    Parameter sets are immutable, so the last few renderings are kept and reused.
 
     Args:
         params: A parameter set (see `parameter_set`).
@@ -190,6 +196,18 @@ def build_urdf(params: ModelParameters, kind: str = "lumped") -> str:
     Returns:
         The URDF document as a string.
     """
+    key = (id(params), kind)
+    cached = _URDF_CACHE.get(key)
+    if cached is not None and cached[0] is params:
+        return cached[1]
+    text = _render(params, kind)
+    if len(_URDF_CACHE) >= _URDF_CACHE_SIZE:
+        _URDF_CACHE.pop(next(iter(_URDF_CACHE)))
+    _URDF_CACHE[key] = (params, text)
+    return text
+
+
+def _render(params: ModelParameters, kind: str) -> str:
     import xacro
 
     literal = repr(_plain(description(params, kind)))
