@@ -64,3 +64,19 @@ def test_info_table_prints_every_link(capsys):
     assert main(["info", "--subject", "boy10"]) == 0
     out = capsys.readouterr().out
     assert out.count("right exo") == 5 and out.count("left  lumped") == 5
+
+
+def test_query_backends_agree_and_tau_is_inverse_dynamics(capsys):
+    """`prlle query` gives the same M, C, G and τ from the Pinocchio and the D–H backends."""
+    import numpy as np
+
+    args = ["query", "--params", "plle-sim", "--side", "left", "--q", "0.1,0,0.3,0.2,-0.1",
+            "--v", "0.5,0,1,-1,0.2", "--a", "1,0,1,1,0", "--json"]
+    out = {}
+    for backend in ("pinocchio", "dh"):
+        assert main([*args, "--backend", backend]) == 0
+        out[backend] = json.loads(capsys.readouterr().out)
+    for key in ("M", "C", "G", "bias", "tau", "foot_position"):
+        np.testing.assert_allclose(out["pinocchio"][key], out["dh"][key], rtol=1e-10, atol=1e-12)
+    M, bias = np.array(out["dh"]["M"]), np.array(out["dh"]["bias"])
+    np.testing.assert_allclose(out["pinocchio"]["tau"], M @ [1, 0, 1, 1, 0] + bias, atol=1e-10)
