@@ -121,3 +121,25 @@ def test_cli_simulate_passive_writes_result_metrics_and_figures(tmp_path):
     assert set(metrics["rms_tracking_error_deg"]["right"]) == set(JOINTS)
     for name in ("timeseries.csv", "metadata.json", "fig6A_joint_angles.png", "fig6D_foot.png"):
         assert (out / name).stat().st_size > 0
+
+
+@pytest.mark.parametrize("name", ["plle-sim", "paper"])
+def test_coupled_plant_with_rigid_braces_tracks_like_the_lumped_plant(name):
+    """Child + exoskeleton welded at the braces follow the lumped plant to 1e-6 rad, braces closed."""
+    from prlle_pin.braces import CoupledPlant
+
+    coupled = simulate_passive(params_for(name), plant="coupled", duration=6.0)
+    lumped = simulate_passive(params_for(name), plant="lumped", duration=6.0)
+    late = coupled.t > 3.0
+    plant = CoupledPlant(params_for(name))
+    for side in ("right", "left"):
+        assert np.max(np.abs(coupled.joints(side, "q") - lumped.joints(side, "q"))[late]) < 1e-6
+        child = np.column_stack([coupled.series[f"{side}.{j}.q_child"] for j in JOINTS])
+        assert np.max(np.abs(child - coupled.joints(side, "q"))) < 1e-6
+        assert not np.any(coupled.joints(side, "tau_child"))
+        for brace in ("thigh", "shank", "foot"):
+            assert np.all(np.isfinite(coupled.brace(side, brace)))
+    q = np.zeros(plant.model.nq)
+    q[plant.index] = np.concatenate([coupled.joints(s, "q")[-1] for s in ("right", "left")])
+    q[plant.child_index] = np.concatenate([np.column_stack([coupled.series[f"{s}.{j}.q_child"] for j in JOINTS])[-1] for s in ("right", "left")])
+    assert np.max(plant.brace_errors(q)) < 1e-6

@@ -274,7 +274,11 @@ def build_parser() -> argparse.ArgumentParser:
     scenarios = p.add_subparsers(dest="scenario", required=True, parser_class=_Parser)
     p = scenarios.add_parser("passive", help="the exoskeleton supplies every torque (Section 4.1)")
     _add_source(p)
-    p.add_argument("--plant", default="lumped", help="lumped (the paper's Simulink model)")
+    p.add_argument(
+        "--plant",
+        default="lumped",
+        help="lumped (Simulink model) or coupled (child + device + braces)",
+    )
     p.add_argument(
         "--disturbance", action="store_true", help="white noise on the right leg, 15-20 s"
     )

@@ -23,7 +23,7 @@ from .parameters import ModelParameters
 from .result import SimulationResult
 from .urdf import build_urdf, load_pinocchio, tree_prefix
 
-PLANTS = ("lumped",)
+PLANTS = ("lumped", "coupled")
 #: A joint speed above this [rad/s] is taken as divergence.
 MAX_SPEED = 1e3
 
@@ -127,7 +127,9 @@ def simulate_passive(
     Args:
         params: Parameter set of plant and controller.
         gait: A `GaitTrajectory` (default: the paper's gait).
-        plant: ``"lumped"``.
+        plant: ``"lumped"`` (the lumped model itself, the paper's Simulink model) or
+            ``"coupled"`` (child and exoskeleton trees joined by rigid braces, the paper's
+            Simscape detailed model); the controller always uses the lumped model.
         duration: Simulated time [s].
         dt: RK4 step [s].
         kp: Proportional gain(s) of the computed torque controller [1/s²].
@@ -168,20 +170,47 @@ def simulate_passive(
         side_index = SIDES.index(disturbance.side)
         dist[:, idx[5 * side_index : 5 * side_index + 5]] = disturbance.torque(grid)
 
-    def f(q, v, j):
-        tau = ctc(q, v, qd[j], vd[j], ad[j]) + dist[j]
-        return sim.acceleration(q, v, tau), tau
+    coupled = None
+    if plant == "coupled":
+        from .braces import CoupledPlant
 
-    q = np.zeros(nv)
-    v = np.zeros(nv)
+        coupled = CoupledPlant(params)
+        # exoskeleton joint j of the lumped model order lives at ex[j] of the coupled model
+        ex = np.empty(nv, dtype=int)
+        ex[idx] = coupled.index
+        child_ix = np.empty(nv, dtype=int)
+        child_ix[idx] = coupled.child_index
+        ncv = coupled.model.nv
+        tau_full = np.zeros(ncv)
+
+        def f(x, xv, j):
+            tau = ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) + dist[j]
+            tau_full[ex] = tau
+            return coupled.acceleration(x, xv, tau_full), tau
+
+        q, v = np.zeros(ncv), np.zeros(ncv)
+    else:
+
+        def f(x, xv, j):
+            tau = ctc(x, xv, qd[j], vd[j], ad[j]) + dist[j]
+            return sim.acceleration(x, xv, tau), tau
+
+        q, v = np.zeros(nv), np.zeros(nv)
     log_q, log_v, log_a, log_tau = (np.empty((n + 1, nv)) for _ in range(4))
+    log_qc, log_vc = np.zeros((n + 1, nv)), np.zeros((n + 1, nv))
+    log_w = np.full((n + 1, len(SIDES), 3, 6), np.nan)
     h = dt
     for k in tqdm(
-        range(n + 1), disable=not progress, desc="passive", unit="step", mininterval=0.25
+        range(n + 1), disable=not progress, desc=f"passive/{plant}", unit="step", mininterval=0.25
     ):
         j = 2 * k
         a1, tau1 = f(q, v, j)
-        log_q[k], log_v[k], log_a[k], log_tau[k] = q, v, a1, tau1
+        if coupled is None:
+            log_q[k], log_v[k], log_a[k], log_tau[k] = q, v, a1, tau1
+        else:
+            log_q[k], log_v[k], log_a[k], log_tau[k] = q[ex], v[ex], a1[ex], tau1
+            log_qc[k], log_vc[k] = q[child_ix], v[child_ix]
+            log_w[k] = coupled.brace_wrenches()
         if k == n:
             break
         q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
@@ -195,7 +224,11 @@ def simulate_passive(
         speed = np.abs(v)
         if not speed.max() < MAX_SPEED:  # also catches NaN
             worst = int(np.argmax(np.where(np.isfinite(speed), speed, np.inf)))
-            slot = int(np.where(idx == worst)[0][0])
+            order = idx if coupled is None else coupled.index
+            hits = np.where(order == worst)[0]
+            if coupled is not None and len(hits) == 0:
+                hits = np.where(coupled.child_index == worst)[0]
+            slot = int(hits[0])
             raise SimulationDivergedError(
                 (k + 1) * h, SIDES[slot // 5], JOINTS[slot % 5], speed[worst]
             )
@@ -216,6 +249,15 @@ def simulate_passive(
             arrays[key + "a_desired"] = ad[::2, c]
             arrays[key + "tau_exo"] = log_tau[:, c]
             arrays[key + "tau_child"] = np.zeros(n + 1)
+            if coupled is not None:
+                arrays[key + "q_child"] = log_qc[:, c]
+                arrays[key + "v_child"] = log_vc[:, c]
+        if coupled is not None:
+            for b, brace in enumerate(("thigh", "shank", "foot")):
+                w = log_w[:, s, b]
+                for i, comp in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
+                    arrays[f"{side}.{brace}_brace.{comp}"] = w[:, i]
+                arrays[f"{side}.{brace}_brace.force_perp"] = w[:, 1]
         foot = _foot_points(sim, log_q, side)
         for axis, values in zip("xyz", foot.T, strict=True):
             arrays[f"{side}.foot.{axis}"] = values
@@ -235,7 +277,7 @@ def simulate_passive(
         "package_version": __version__,
         "notes": list(params.notes),
     }
-    return SimulationResult.from_arrays(t, arrays, metadata, child_joints=False)
+    return SimulationResult.from_arrays(t, arrays, metadata, child_joints=coupled is not None)
 
 
 def _foot_points(sim: LumpedPlant, log_q: np.ndarray, side: str) -> np.ndarray:
