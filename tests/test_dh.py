@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 import pytest
 
-from prlle_pin import LumpedLeg, parameter_set
+from prlle_pin import LumpedLeg
 from prlle_pin.dh import DHChain, foot_position_closed_form
-from prlle_pin.parameters import InertiaRepairWarning, ModelParameters
+
+from .conftest import params_for
 
 SETS = ("paper", "plle-sim", "girl8", "boy10", "boy12")
 SIDES = ("right", "left")
@@ -20,11 +20,7 @@ N_STATES = 1000
 RTOL = 1e-10
 
 
-@cache
-def params_of(name: str) -> ModelParameters:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InertiaRepairWarning)
-        return parameter_set(name)
+params_of = params_for
 
 
 @dataclass(frozen=True)

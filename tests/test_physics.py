@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
@@ -14,9 +13,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from prlle_pin import LumpedLeg, parameter_set
+from prlle_pin import LumpedLeg
 from prlle_pin.dh import DHChain
-from prlle_pin.parameters import InertiaRepairWarning, ModelParameters
+
+from .conftest import params_for
 
 SETS = ("paper", "plle-sim", "girl8", "boy10", "boy12")
 CASES = [(name, side) for name in SETS for side in ("right", "left")]
@@ -41,11 +41,7 @@ angles, velocities, torques = vectors(1.2), vectors(3.0), vectors(30.0)
 cases = st.sampled_from(CASES)
 
 
-@cache
-def params_of(name: str) -> ModelParameters:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InertiaRepairWarning)
-        return parameter_set(name)
+params_of = params_for
 
 
 @dataclass(frozen=True)
