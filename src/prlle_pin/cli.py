@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -300,6 +301,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
+    except BrokenPipeError:  # e.g. `prlle info | head`: the reader has gone, not an error
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115
+        return 0
     except PrlleError as exc:
         print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
         return 2
