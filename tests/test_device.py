@@ -1,7 +1,10 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from prlle_pin import Device, DeviceFitError, Subject, parameter_set
+from prlle_pin.device import Range
 
 
 def test_total_mass_is_the_papers():
@@ -30,8 +33,7 @@ def test_fit_sets_adjustable_links_from_the_child():
 def test_fit_checks_lower_leg_range():
     """A child inside the height range but with too long a lower leg is refused by name."""
     child = Subject(12, "male", 1.48, 40.0)
-    device = Device.paper()
-    narrow = type(device)(device.lengths, device.masses, shank_range=device.shank_range.__class__(0.36, 0.40))
+    narrow = replace(Device.paper(), shank_range=Range(0.36, 0.40))
     with pytest.raises(DeviceFitError, match="lower_leg_length"):
         narrow.fit(child)
 

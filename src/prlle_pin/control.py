@@ -41,12 +41,6 @@ class ComputedTorqueController:
             raise ParameterError("kp", kp, "positive gain(s)")
         self.kd = 2.0 * np.sqrt(self.kp) if kd is None else _gains(kd, nv, "kd")
 
-    def commanded_acceleration(
-        self, q: np.ndarray, v: np.ndarray, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray
-    ) -> np.ndarray:
-        """q̈_d + K_d (q̇_d − q̇) + K_p (q_d − q) [rad/s²]."""
-        return a_d + self.kd * (v_d - v) + self.kp * (q_d - q)
-
     def __call__(
         self, q: np.ndarray, v: np.ndarray, q_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray
     ) -> np.ndarray:

@@ -12,10 +12,6 @@ from .errors import InertiaError
 PHYSICAL_RTOL = 1e-9
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def parallel_axis(mass: float, offset: np.ndarray) -> np.ndarray:
     """Inertia of a point mass about a point at ``-offset`` from it.
 
@@ -213,4 +209,5 @@ def hollow_cylinder(
 
 def skew(v: np.ndarray) -> np.ndarray:
     """The cross-product matrix [v]ₓ of a 3-vector."""
-    return _skew(np.asarray(v, dtype=float))
+    v = np.asarray(v, dtype=float)
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])

@@ -12,12 +12,6 @@ def data_path(name: str):
     return resources.files("prlle_pin") / "data" / name
 
 
-def source_lines(name: str) -> list[str]:
-    """The ``#`` header lines of a data table (its source and conventions)."""
-    text = data_path(name).read_text(encoding="utf-8")
-    return [line[1:].strip() for line in text.splitlines() if line.startswith("#")]
-
-
 @cache
 def read_table(name: str) -> tuple[dict[str, str], ...]:
     """The rows of a packaged CSV table as dictionaries of strings."""
