@@ -10,15 +10,29 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from prlle_pin import build_urdf, parameter_set
+from prlle_pin import parameter_set
 from prlle_pin.gait import GaitTrajectory
-from prlle_pin.simulate import simulate_passive
+from prlle_pin.simulate import LumpedPlant, simulate_passive
 
 PAPER_RUN_S = 720.0
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     PARAMS = parameter_set("plle-sim")
+
+
+def _desired_lumped_order(n, dt):
+    """q_d, q̇_d, q̈_d on the half-step grid, columns in the lumped model's joint order."""
+    grid = np.arange(2 * n + 1) * dt / 2
+    gait = GaitTrajectory.paper()
+    parts = [gait.desired(grid, side) for side in ("right", "left")]
+    index = LumpedPlant(PARAMS).index
+    out = []
+    for i in range(3):
+        x = np.empty((len(grid), 10))
+        x[:, index] = np.hstack([p[i] for p in parts])
+        out.append(x)
+    return out
 
 
 def bare_loop(model, data, qd, vd, ad, n, dt):
@@ -47,13 +61,10 @@ def bare_loop(model, data, qd, vd, ad, n, dt):
 
 @pytest.mark.benchmark(group="passive-30s-lumped")
 def test_bare_pinocchio_loop(benchmark):
-    model = pin.buildModelFromXML(build_urdf(PARAMS, "lumped"))
+    model = LumpedPlant(PARAMS).model
     data = model.createData()
     n, dt = 3000, 0.01
-    grid = np.arange(2 * n + 1) * dt / 2
-    gait = GaitTrajectory.paper()
-    parts = [gait.desired(grid, side) for side in ("right", "left")]
-    qd, vd, ad = (np.hstack([p[i] for p in parts]) for i in range(3))
+    qd, vd, ad = _desired_lumped_order(n, dt)
     benchmark(bare_loop, model, data, qd, vd, ad, n, dt)
 
 
@@ -61,5 +72,65 @@ def test_bare_pinocchio_loop(benchmark):
 def test_prlle_lumped_run(benchmark):
     result = benchmark(simulate_passive, PARAMS, duration=30.0, dt=0.01)
     mean = benchmark.stats.stats.mean
-    print(f"\n30-s passive run: {mean:.3f} s; speed-up over the paper's ~12-min run: {PAPER_RUN_S / mean:.0f}x")
+    print(
+        f"\n30-s passive run: {mean:.3f} s; speed-up over the paper's ~12-min run: {PAPER_RUN_S / mean:.0f}x"
+    )
     assert len(result.t) == 3001
+
+
+def bare_coupled_loop(plant, qd, vd, ad, n, dt):
+    """RK4 with one RNEA (controller, lumped model) and one constraintDynamics per stage."""
+    lumped = LumpedPlant(PARAMS).model
+    ldata = lumped.createData()
+    m = plant.model
+    # exoskeleton joint k of the lumped model's order lives at ex[k] of the coupled model
+    ex = np.empty(10, dtype=int)
+    ex[LumpedPlant(PARAMS).index] = plant.index
+    q, v = np.zeros(m.nq), np.zeros(m.nv)
+    tau = np.zeros(m.nv)
+    kp, kd = 25.0, 10.0
+    cms, cds, settings = plant.constraints, plant.constraint_data, plant.settings
+    data = plant.data
+
+    def f(q, v, j):
+        qe, ve = q[ex], v[ex]
+        tau[ex] = pin.rnea(lumped, ldata, qe, ve, ad[j] + kd * (vd[j] - ve) + kp * (qd[j] - qe))
+        return pin.constraintDynamics(m, data, q, v, tau, cms, cds, settings)
+
+    for k in range(n):
+        j = 2 * k
+        a1 = f(q, v, j)
+        q2, v2 = q + 0.5 * dt * v, v + 0.5 * dt * a1
+        a2 = f(q2, v2, j + 1)
+        q3, v3 = q + 0.5 * dt * v2, v + 0.5 * dt * a2
+        a3 = f(q3, v3, j + 1)
+        q4, v4 = q + dt * v3, v + dt * a3
+        a4 = f(q4, v4, j + 2)
+        q = q + dt / 6 * (v + 2 * v2 + 2 * v3 + v4)
+        v = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    return q
+
+
+@pytest.mark.benchmark(group="passive-30s-coupled")
+def test_bare_constraint_dynamics_loop(benchmark):
+    from prlle_pin.braces import CoupledPlant
+
+    plant = CoupledPlant(PARAMS)
+    n, dt = 3000, 0.01
+    qd, vd, ad = _desired_lumped_order(n, dt)
+    benchmark.pedantic(bare_coupled_loop, (plant, qd, vd, ad, n, dt), rounds=3, iterations=1)
+
+
+@pytest.mark.benchmark(group="passive-30s-coupled")
+def test_prlle_coupled_run(benchmark):
+    result = benchmark.pedantic(
+        simulate_passive, (PARAMS,), {"plant": "coupled", "duration": 30.0}, rounds=3, iterations=1
+    )
+    mean = benchmark.stats.stats.mean
+    print(
+        f"\n30-s coupled passive run: {mean:.2f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x"
+    )
+    assert (
+        np.nanmax(np.abs(result.series["right.knee.q"] - result.series["right.knee.q_child"]))
+        < 1e-6
+    )

@@ -9,10 +9,21 @@ from prlle_pin.cli import main
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "prlle_pin.cli", *args], capture_output=True, text=True)
+    return subprocess.run(
+        [sys.executable, "-m", "prlle_pin.cli", *args], capture_output=True, text=True
+    )
 
 
-@pytest.mark.parametrize("source", [["--params", "paper"], ["--params", "plle-sim"], ["--subject", "girl8"], ["--subject", "boy10"], ["--subject", "boy12"]])
+@pytest.mark.parametrize(
+    "source",
+    [
+        ["--params", "paper"],
+        ["--params", "plle-sim"],
+        ["--subject", "girl8"],
+        ["--subject", "boy10"],
+        ["--subject", "boy12"],
+    ],
+)
 @pytest.mark.parametrize("kind", ["exoskeleton", "child", "coupled", "lumped"])
 def test_urdf_command_writes_a_loadable_file(tmp_path, source, kind):
     """`prlle urdf` writes every kind for every set, and Pinocchio loads it."""
@@ -24,7 +35,24 @@ def test_urdf_command_writes_a_loadable_file(tmp_path, source, kind):
 def test_custom_child_from_the_shell(tmp_path):
     """A custom child given by age, sex, height and mass gets a URDF."""
     out = tmp_path / "c.urdf"
-    assert main(["urdf", "--age", "9", "--sex", "female", "--height", "1.30", "--mass", "27", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "urdf",
+                "--age",
+                "9",
+                "--sex",
+                "female",
+                "--height",
+                "1.30",
+                "--mass",
+                "27",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert out.read_text().startswith("<?xml")
 
 
@@ -70,8 +98,20 @@ def test_query_backends_agree_and_tau_is_inverse_dynamics(capsys):
     """`prlle query` gives the same M, C, G and τ from the Pinocchio and the D–H backends."""
     import numpy as np
 
-    args = ["query", "--params", "plle-sim", "--side", "left", "--q", "0.1,0,0.3,0.2,-0.1",
-            "--v", "0.5,0,1,-1,0.2", "--a", "1,0,1,1,0", "--json"]
+    args = [
+        "query",
+        "--params",
+        "plle-sim",
+        "--side",
+        "left",
+        "--q",
+        "0.1,0,0.3,0.2,-0.1",
+        "--v",
+        "0.5,0,1,-1,0.2",
+        "--a",
+        "1,0,1,1,0",
+        "--json",
+    ]
     out = {}
     for backend in ("pinocchio", "dh"):
         assert main([*args, "--backend", backend]) == 0

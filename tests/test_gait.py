@@ -13,7 +13,9 @@ from prlle_pin.errors import ParameterError
 from prlle_pin.gait import MIRRORED_JOINTS, GaitError, GaitTrajectory
 
 REFERENCE_TABLE = (
-    Path(__file__).resolve().parents[1].parent / "shared" / "reference"
+    Path(__file__).resolve().parents[1].parent
+    / "shared"
+    / "reference"
     / "plle_sim_desired_trajectory.csv"
 )
 SIGNS = np.array([-1.0 if j in MIRRORED_JOINTS else 1.0 for j in JOINTS])
@@ -87,9 +89,13 @@ def test_trajectory_is_periodic(cycle, tmp_path):
     gaits = [GaitTrajectory.paper(cycle), GaitTrajectory.from_csv(paper_csv(tmp_path / "g.csv"))]
     for gait in gaits:
         for side in SIDES:
-            for x, y in zip(gait.desired(T, side), gait.desired(T + gait.period, side), strict=True):
+            for x, y in zip(
+                gait.desired(T, side), gait.desired(T + gait.period, side), strict=True
+            ):
                 np.testing.assert_allclose(x, y, atol=1e-9)
-            for x, y in zip(gait.desired(T, side), gait.desired(T - 3 * gait.period, side), strict=True):
+            for x, y in zip(
+                gait.desired(T, side), gait.desired(T - 3 * gait.period, side), strict=True
+            ):
                 np.testing.assert_allclose(x, y, atol=1e-9)
 
 
@@ -189,8 +195,11 @@ def test_closed_cycle_and_given_cycle_duration(tmp_path):
     bad = [r[:] for r in rows]
     bad[-1][3] = "0.5"
     with pytest.raises(GaitError, match=r"row 41 \(line 42\), column 'knee'.*closes the cycle"):
-        GaitTrajectory.from_csv(write_csv(tmp_path / "bad.csv", ["t", *LEFT_JOINTS], bad),
-                                units="rad", cycle_duration=10.0)
+        GaitTrajectory.from_csv(
+            write_csv(tmp_path / "bad.csv", ["t", *LEFT_JOINTS], bad),
+            units="rad",
+            cycle_duration=10.0,
+        )
 
 
 def _good_rows(n: int = 10) -> list[list[str]]:
@@ -201,11 +210,27 @@ def _good_rows(n: int = 10) -> list[list[str]]:
 @pytest.mark.parametrize(
     ("case", "expected"),
     [
-        ("missing", [r"missing column\(s\) 'ankle'", r"the file has 't', 'hip_frontal', 'hip_sagittal', 'knee'"]),
+        (
+            "missing",
+            [
+                r"missing column\(s\) 'ankle'",
+                r"the file has 't', 'hip_frontal', 'hip_sagittal', 'knee'",
+            ],
+        ),
         ("non_numeric", [r"row 3 \(line 4\)", r"column 'knee'", r"'abc' is not a finite number"]),
-        ("empty_cell", [r"row 2 \(line 3\)", r"column 'hip_frontal'", r"'' is not a finite number"]),
+        (
+            "empty_cell",
+            [r"row 2 \(line 3\)", r"column 'hip_frontal'", r"'' is not a finite number"],
+        ),
         ("seven", [r"has 7 samples; at least 8"]),
-        ("non_increasing", [r"row 5 \(line 6\)", r"column 't'", r"time is not increasing: t = 1 s follows t = 1.5 s"]),
+        (
+            "non_increasing",
+            [
+                r"row 5 \(line 6\)",
+                r"column 't'",
+                r"time is not increasing: t = 1 s follows t = 1.5 s",
+            ],
+        ),
         ("empty", [r"the file is empty"]),
         ("no_header", [r"no header", r"holds numbers"]),
         ("short_row", [r"row 4 \(line 5\)", r"has 3 cells"]),
@@ -245,9 +270,12 @@ def test_bad_csv_gives_specific_error(case, expected, tmp_path):
 def test_bad_options_are_refused_by_name(tmp_path):
     """Unknown units, sides, a non-positive cycle or cut-off raise ParameterError naming the option."""
     path = write_csv(tmp_path / "g.csv", ["t", *LEFT_JOINTS], _good_rows())
-    for kwargs, field in [({"units": "grad"}, "units"), ({"side": "middle"}, "side"),
-                          ({"cycle_duration": -1.0}, "cycle_duration"),
-                          ({"butterworth": True, "cutoff_hz": 0.0}, "cutoff_hz")]:
+    for kwargs, field in [
+        ({"units": "grad"}, "units"),
+        ({"side": "middle"}, "side"),
+        ({"cycle_duration": -1.0}, "cycle_duration"),
+        ({"butterworth": True, "cutoff_hz": 0.0}, "cutoff_hz"),
+    ]:
         with pytest.raises(ParameterError) as info:
             GaitTrajectory.from_csv(path, **kwargs)
         assert info.value.field == field
@@ -287,14 +315,19 @@ def test_sample_and_atomic_to_csv_round_trip(tmp_path):
     out = PAPER.to_csv(tmp_path / "desired.csv", t)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["desired.csv"]
     data = np.genfromtxt(out, delimiter=",", names=True, deletechars="")
-    assert data.dtype.names[:4] == ("t", "right.hip_frontal.q", "right.hip_frontal.v",
-                                    "right.hip_frontal.a")
+    assert data.dtype.names[:4] == (
+        "t",
+        "right.hip_frontal.q",
+        "right.hip_frontal.v",
+        "right.hip_frontal.a",
+    )
     assert len(data.dtype.names) == 1 + 2 * 5 * 3
     for side in SIDES:
         for k, quantity in enumerate("qva"):
             for j, joint in enumerate(JOINTS):
-                np.testing.assert_allclose(data[f"{side}.{joint}.{quantity}"],
-                                           table[side][k][:, j], rtol=1e-10, atol=1e-12)
+                np.testing.assert_allclose(
+                    data[f"{side}.{joint}.{quantity}"], table[side][k][:, j], rtol=1e-10, atol=1e-12
+                )
 
 
 def test_paper_gait_matches_the_authors_desired_table():
@@ -302,8 +335,13 @@ def test_paper_gait_matches_the_authors_desired_table():
     if not REFERENCE_TABLE.is_file():
         pytest.skip(f"{REFERENCE_TABLE} (the authors' PLLE-Sim numbers) is not available")
     data = np.genfromtxt(REFERENCE_TABLE, delimiter=",", names=True)
-    names = {"hip_frontal": "HipFron", "hip_transverse": "HipTrans", "hip_sagittal": "HipSag",
-             "knee": "Knee", "ankle": "Ankle"}
+    names = {
+        "hip_frontal": "HipFron",
+        "hip_transverse": "HipTrans",
+        "hip_sagittal": "HipSag",
+        "knee": "Knee",
+        "ankle": "Ankle",
+    }
     t = data["t_s"]
     assert t[0] == 0.0 and t[-1] == pytest.approx(60.0)
     for side, prefix in (("left", "L"), ("right", "R")):

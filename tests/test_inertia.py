@@ -46,7 +46,9 @@ def test_parallel_axis_of_point_mass_on_x_axis():
 
 def test_cylinder_formulas_match_textbook_values():
     """Solid and hollow cylinders give m r²/2 axially and m(3r²+L²)/12 transversally."""
-    np.testing.assert_allclose(np.diag(solid_cylinder(1.0, 1.0, 0.1)), [0.005, 1.03 / 12, 1.03 / 12])
+    np.testing.assert_allclose(
+        np.diag(solid_cylinder(1.0, 1.0, 0.1)), [0.005, 1.03 / 12, 1.03 / 12]
+    )
     np.testing.assert_allclose(
         hollow_cylinder(1.0, 1.0, 0.1, 0.0), solid_cylinder(1.0, 1.0, 0.1), atol=1e-15
     )

@@ -27,7 +27,9 @@ def test_published_link1_is_repaired_with_a_warning_keeping_iyy_and_com():
         params = parameter_set("plle-sim")
     link = params.leg("right").lumped[0]
     assert link.inertia[1, 1] == pytest.approx(0.0046196847482363815, rel=1e-15)
-    np.testing.assert_allclose(link.com, [0.01279231471433029 - 0.0895 / 2, -0.03023254464913789, 0.08995512074865697])
+    np.testing.assert_allclose(
+        link.com, [0.01279231471433029 - 0.0895 / 2, -0.03023254464913789, 0.08995512074865697]
+    )
     assert any("link 1" in note for note in params.notes)
 
 
@@ -66,7 +68,9 @@ def test_subject_lumped_links_are_computed_not_typed():
     """For a subject the lumped thigh is the composition of the device link and the child's thigh."""
     leg = params_for("boy10").leg("left")
     assert leg.lumped[2].mass == pytest.approx(leg.exo[2].mass + leg.child[2].mass)
-    assert leg.child[2].mass == pytest.approx(38.0 * params_for("boy10").subject.mass_fraction("thigh"))
+    assert leg.child[2].mass == pytest.approx(
+        38.0 * params_for("boy10").subject.mass_fraction("thigh")
+    )
 
 
 def test_unknown_parameter_set_lists_valid_names():

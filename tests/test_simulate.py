@@ -61,7 +61,9 @@ def test_disturbed_run_is_reproducible_and_only_perturbs_the_right_leg(disturbed
         np.testing.assert_array_equal(disturbed.series[key], again.series[key])
     np.testing.assert_array_equal(disturbed.joints("left", "q"), clean.joints("left", "q"))
     before = disturbed.t <= 15.0
-    np.testing.assert_array_equal(disturbed.joints("right", "q")[before], clean.joints("right", "q")[before])
+    np.testing.assert_array_equal(
+        disturbed.joints("right", "q")[before], clean.joints("right", "q")[before]
+    )
     assert np.max(np.abs(disturbed.joints("right", "q") - clean.joints("right", "q"))) > 1e-4
     other = simulate_passive(params_for("plle-sim"), duration=22.0, disturbance=Disturbance(seed=6))
     assert not np.array_equal(other.joints("right", "q"), disturbed.joints("right", "q"))
@@ -78,7 +80,10 @@ def test_disturbance_is_gated_held_and_scaled():
     np.testing.assert_allclose(tau[inside][0] / tau[inside][0, 2], np.array(d.scale) / 8.0)
 
 
-@pytest.mark.parametrize(("kwargs", "field"), [({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration"), ({"plant": "simscape"}, "plant")])
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration"), ({"plant": "simscape"}, "plant")],
+)
 def test_bad_simulation_settings_are_named(kwargs, field):
     """A non-positive dt or duration, or an unknown plant, raises ParameterError naming it."""
     with pytest.raises(ParameterError, match=field):
@@ -87,7 +92,9 @@ def test_bad_simulation_settings_are_named(kwargs, field):
 
 def test_divergence_names_time_leg_and_joint():
     """An unstable run (huge gains for the step) stops with the time, leg and joint."""
-    with pytest.raises(SimulationDivergedError, match=r"t = .* s: (right|left) (\w+) speed") as info:
+    with pytest.raises(
+        SimulationDivergedError, match=r"t = .* s: (right|left) (\w+) speed"
+    ) as info:
         simulate_passive(params_for("paper"), duration=5.0, dt=0.05, kp=1e5)
     assert info.value.joint in JOINTS
 
@@ -99,8 +106,20 @@ def test_result_round_trip_keeps_every_column(passive, tmp_path):
     assert header == columns()
     back = SimulationResult.load(out)
     for key in passive.series:
-        np.testing.assert_allclose(back.series[key], passive.series[key], rtol=1e-15, equal_nan=True)
+        np.testing.assert_allclose(
+            back.series[key], passive.series[key], rtol=1e-15, equal_nan=True
+        )
     assert back.metadata["kp"] == [25.0] * 10 and back.metadata["dt"] == 0.01
+
+
+def test_parquet_round_trip_equals_csv(passive, tmp_path):
+    """--format parquet writes the same table as the CSV, bit for bit, and load() reads it back."""
+    out = passive.save(tmp_path / "pq", fmt="parquet")
+    assert (out / "timeseries.parquet").is_file() and not (out / "timeseries.csv").exists()
+    back = SimulationResult.load(out)
+    assert list(back.series) == columns()
+    for key in passive.series:
+        np.testing.assert_array_equal(back.series[key], passive.series[key])
 
 
 def test_metrics_shape_and_table5_convention(passive):
@@ -116,7 +135,10 @@ def test_metrics_shape_and_table5_convention(passive):
 def test_cli_simulate_passive_writes_result_metrics_and_figures(tmp_path):
     """`prlle simulate passive` writes timeseries.csv, metadata.json, metrics.json and Figure 6 PNGs."""
     out = tmp_path / "passive"
-    assert main(["simulate", "passive", "--params", "plle-sim", "--duration", "2", "--out", str(out)]) == 0
+    assert (
+        main(["simulate", "passive", "--params", "plle-sim", "--duration", "2", "--out", str(out)])
+        == 0
+    )
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics["rms_tracking_error_deg"]["right"]) == set(JOINTS)
     for name in ("timeseries.csv", "metadata.json", "fig6A_joint_angles.png", "fig6D_foot.png"):
@@ -141,5 +163,10 @@ def test_coupled_plant_with_rigid_braces_tracks_like_the_lumped_plant(name):
             assert np.all(np.isfinite(coupled.brace(side, brace)))
     q = np.zeros(plant.model.nq)
     q[plant.index] = np.concatenate([coupled.joints(s, "q")[-1] for s in ("right", "left")])
-    q[plant.child_index] = np.concatenate([np.column_stack([coupled.series[f"{s}.{j}.q_child"] for j in JOINTS])[-1] for s in ("right", "left")])
+    q[plant.child_index] = np.concatenate(
+        [
+            np.column_stack([coupled.series[f"{s}.{j}.q_child"] for j in JOINTS])[-1]
+            for s in ("right", "left")
+        ]
+    )
     assert np.max(plant.brace_errors(q)) < 1e-6

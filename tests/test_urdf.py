@@ -37,9 +37,18 @@ def test_urdf_total_mass_is_the_sum_of_its_trees(urdfs, name, kind):
     """The URDF's mass equals the parameter set's exo, child or lumped total for both legs."""
     params = params_for(name)
     model = pin.buildModelFromXML(urdfs[(name, kind)])
-    trees = {"exoskeleton": ["exo"], "child": ["child"], "coupled": ["exo", "child"], "lumped": ["lumped"]}[kind]
-    expected = sum(link.mass for leg in params.legs.values() for t in trees for link in getattr(leg, t))
-    assert sum(model.inertias[i].mass for i in range(1, model.njoints)) == pytest.approx(expected, rel=1e-12)
+    trees = {
+        "exoskeleton": ["exo"],
+        "child": ["child"],
+        "coupled": ["exo", "child"],
+        "lumped": ["lumped"],
+    }[kind]
+    expected = sum(
+        link.mass for leg in params.legs.values() for t in trees for link in getattr(leg, t)
+    )
+    assert sum(model.inertias[i].mass for i in range(1, model.njoints)) == pytest.approx(
+        expected, rel=1e-12
+    )
 
 
 def test_coupled_urdf_has_braces_on_thigh_shank_foot_of_both_trees(urdfs):

@@ -352,8 +352,15 @@ class GaitTrajectory:
             raise GaitError(source, problem, row=row, column=column, value=value)
 
         return cls._build(
-            t, angles, side=side, mirror=mirror, cycle_duration=cycle_duration,
-            butterworth=butterworth, cutoff_hz=cutoff_hz, source=source, fail=fail,
+            t,
+            angles,
+            side=side,
+            mirror=mirror,
+            cycle_duration=cycle_duration,
+            butterworth=butterworth,
+            cutoff_hz=cutoff_hz,
+            source=source,
+            fail=fail,
         )
 
     @classmethod
@@ -428,8 +435,15 @@ class GaitTrajectory:
         else:
             given, arg = side, angles
         return cls._build(
-            t, arg, side=given, mirror=mirror, cycle_duration=cycle_duration,
-            butterworth=butterworth, cutoff_hz=cutoff_hz, source=f"{name} ({unit})", fail=fail,
+            t,
+            arg,
+            side=given,
+            mirror=mirror,
+            cycle_duration=cycle_duration,
+            butterworth=butterworth,
+            cutoff_hz=cutoff_hz,
+            source=f"{name} ({unit})",
+            fail=fail,
         )
 
     @classmethod
@@ -478,12 +492,12 @@ class GaitTrajectory:
             r = int(np.flatnonzero(step <= 0.0)[0]) + 2
             fail(
                 f"time is not increasing: t = {t[r - 1]:g} s follows t = {t[r - 2]:g} s",
-                r, "t", float(t[r - 1]),
+                r,
+                "t",
+                float(t[r - 1]),
             )
         span = float(t[-1] - t[0])
-        repeats = all(
-            np.max(np.abs(q[-1] - q[0])) <= _SAME_ANGLE_RAD for q in legs.values()
-        )
+        repeats = all(np.max(np.abs(q[-1] - q[0])) <= _SAME_ANGLE_RAD for q in legs.values())
         if cycle_duration is None:
             period = span if repeats else span + span / (n - 1)
             closing = repeats
@@ -504,7 +518,9 @@ class GaitTrajectory:
                     f"cycle but its angles differ from the first row's (by "
                     f"{abs(legs[worst][-1, j] - legs[worst][0, j]):.3g} rad here); drop it or "
                     f"make it equal",
-                    n, f"{worst}.{JOINTS[j]}", float(legs[worst][-1, j]),
+                    n,
+                    f"{worst}.{JOINTS[j]}",
+                    float(legs[worst][-1, j]),
                 )
         if closing:
             t = t[:-1]
@@ -517,8 +533,13 @@ class GaitTrajectory:
         splines = {s: _spline(*_closed(t, q, period)) for s, q in legs.items()}
         if cutoff is not None:
             splines = {
-                s: _lowpass(_Spline(sp.x, sp.c, 0.0, np.ones(len(JOINTS))), float(t[0]), period,
-                            cutoff, t.shape[0])
+                s: _lowpass(
+                    _Spline(sp.x, sp.c, 0.0, np.ones(len(JOINTS))),
+                    float(t[0]),
+                    period,
+                    cutoff,
+                    t.shape[0],
+                )
                 for s, sp in splines.items()
             }
         ones = np.ones(len(JOINTS))
@@ -612,8 +633,14 @@ class GaitTrajectory:
         fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
         try:
             with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-                np.savetxt(f, np.column_stack(columns), fmt="%.12g", delimiter=",",
-                           header=",".join(header), comments="")
+                np.savetxt(
+                    f,
+                    np.column_stack(columns),
+                    fmt="%.12g",
+                    delimiter=",",
+                    header=",".join(header),
+                    comments="",
+                )
                 f.flush()
                 os.fsync(f.fileno())
             os.replace(tmp, dest)
@@ -648,8 +675,11 @@ def _read_gait_csv(
         if line.strip() and not line.lstrip().startswith("#")
     ]
     if not records:
-        raise GaitError(name, "the file is empty: expected a header line naming the columns t, "
-                        f"{', '.join(REQUIRED_JOINTS)} and one row per sample")
+        raise GaitError(
+            name,
+            "the file is empty: expected a header line naming the columns t, "
+            f"{', '.join(REQUIRED_JOINTS)} and one row per sample",
+        )
     header_line, header_text = records[0]
     header = [c.strip().lower() for c in next(csv.reader([header_text]))]
     if all(_is_number(c) for c in header if c):
@@ -664,8 +694,9 @@ def _read_gait_csv(
         if not c:
             continue
         if c in index:
-            raise GaitError(name, f"the header names column {c!r} twice", line=header_line,
-                            column=c)
+            raise GaitError(
+                name, f"the header names column {c!r} twice", line=header_line, column=c
+            )
         index[c] = i
 
     other = _other(side)
@@ -677,8 +708,11 @@ def _read_gait_csv(
         if joint in index:
             if joint in columns[side]:
                 raise GaitError(
-                    name, f"both {joint!r} and {side + '.' + joint!r} are given for the "
-                    f"{side} leg; keep one", line=header_line, column=joint,
+                    name,
+                    f"both {joint!r} and {side + '.' + joint!r} are given for the "
+                    f"{side} leg; keep one",
+                    line=header_line,
+                    column=joint,
                 )
             columns[side][joint] = joint
     legs = [s for s in (side, other) if columns[s]] or [side]
@@ -712,8 +746,10 @@ def _read_gait_csv(
         cells = next(csv.reader([line]))
         if len(cells) < width:
             raise GaitError(
-                name, f"the row has {len(cells)} cells but the header names {len(header)} "
-                f"columns", row=r, line=number,
+                name,
+                f"the row has {len(cells)} cells but the header names {len(header)} columns",
+                row=r,
+                line=number,
             )
         for col, i in wanted.items():
             cell = cells[i].strip()
@@ -722,8 +758,14 @@ def _read_gait_csv(
             except ValueError:
                 value = math.nan
             if not math.isfinite(value):
-                raise GaitError(name, f"{cell!r} is not a finite number", row=r, line=number,
-                                column=col, value=cell)
+                raise GaitError(
+                    name,
+                    f"{cell!r} is not a finite number",
+                    row=r,
+                    line=number,
+                    column=col,
+                    value=cell,
+                )
             data[col][r - 1] = value
     n = len(rows)
     angles = {}

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .device import JOINTS, SIDES
-from .errors import ParameterError
+from .errors import ParameterError, PrlleError
 
 JOINT_QUANTITIES = ("q", "v", "a", "q_desired", "v_desired", "a_desired", "tau_exo", "tau_child")
 CHILD_QUANTITIES = ("q_child", "v_child")
@@ -35,6 +35,18 @@ def columns(child_joints: bool = False) -> list[str]:
             cols += [f"{side}.{brace}_brace.{k}" for k in BRACE_QUANTITIES]
         cols += [f"{side}.foot.{k}" for k in FOOT_AXES]
     return cols
+
+
+def _pyarrow():
+    """Import pyarrow (the optional ``parquet`` extra) or say how to install it."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ModuleNotFoundError as exc:
+        raise PrlleError(
+            "Parquet needs pyarrow: pip install 'prlle-pin[parquet]' (or use --format csv)"
+        ) from exc
+    return pa, pq
 
 
 @dataclass
@@ -92,9 +104,7 @@ class SimulationResult:
                     writer.writerow(names)
                     writer.writerows(data.tolist())
             else:
-                import pyarrow as pa
-                import pyarrow.parquet as pq
-
+                pa, pq = _pyarrow()
                 pq.write_table(
                     pa.table({n: self.series[n] for n in names}), tmp / "timeseries.parquet"
                 )
@@ -119,8 +129,7 @@ class SimulationResult:
             )
         metadata = json.loads(meta_path.read_text(encoding="utf-8"))
         if (source / "timeseries.parquet").is_file() and not (source / "timeseries.csv").is_file():
-            import pyarrow.parquet as pq
-
+            _, pq = _pyarrow()
             table = pq.read_table(source / "timeseries.parquet")
             series = {n: table.column(n).to_numpy() for n in table.column_names}
         else:
