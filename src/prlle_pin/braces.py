@@ -17,6 +17,31 @@ from .parameters import ModelParameters
 from .result import BRACE_NAMES
 from .urdf import build_urdf, load_pinocchio, tree_prefix
 
+#: (child frame, exoskeleton frame) of every brace, in SIDES × BRACE_NAMES order.
+BRACE_FRAMES = tuple(
+    (f"{tree_prefix(side, 'child')}{brace}_brace", f"{tree_prefix(side, 'exo')}{brace}_brace")
+    for side in SIDES
+    for brace in BRACE_NAMES
+)
+
+
+def coupled_model(params: ModelParameters) -> tuple[pin.Model, np.ndarray, np.ndarray]:
+    """The coupled Pinocchio model (gravity set) and its exoskeleton and child joint indices.
+
+    Returns:
+        The model, then the v-indices of the exoskeleton's and the child's joints, each in
+        SIDES × JOINTS order.
+    """
+    m = load_pinocchio(build_urdf(params, "coupled"))
+    m.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+    exo = np.array(
+        [m.idx_vs[m.getJointId(tree_prefix(s, "exo") + j)] for s in SIDES for j in JOINTS]
+    )
+    child = np.array(
+        [m.idx_vs[m.getJointId(tree_prefix(s, "child") + j)] for s in SIDES for j in JOINTS]
+    )
+    return m, exo, child
+
 
 class CoupledPlant:
     """Child and exoskeleton trees of both legs joined by rigid braces (20 joints).
@@ -43,35 +68,27 @@ class CoupledPlant:
         max_iter: int = 30,
     ) -> None:
         self.params = params
-        self.model = load_pinocchio(build_urdf(params, "coupled"))
-        self.model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+        self.model, self.index, self.child_index = coupled_model(params)
         self.data = self.model.createData()
         m = self.model
-        self.index = np.array(
-            [m.idx_vs[m.getJointId(tree_prefix(s, "exo") + j)] for s in SIDES for j in JOINTS]
-        )
-        self.child_index = np.array(
-            [m.idx_vs[m.getJointId(tree_prefix(s, "child") + j)] for s in SIDES for j in JOINTS]
-        )
         self.constraints = pin.StdVec_RigidConstraintModel()
-        for side in SIDES:
-            for brace in BRACE_NAMES:
-                child = m.frames[m.getFrameId(f"{tree_prefix(side, 'child')}{brace}_brace")]
-                exo = m.frames[m.getFrameId(f"{tree_prefix(side, 'exo')}{brace}_brace")]
-                cm = pin.RigidConstraintModel(
-                    pin.ContactType.CONTACT_6D,
-                    m,
-                    child.parentJoint,
-                    child.placement,
-                    exo.parentJoint,
-                    exo.placement,
-                    pin.ReferenceFrame.LOCAL,
-                )
-                gains = cm.m_baumgarte_parameters
-                gains.Kp = float(baumgarte_kp)
-                gains.Kd = float(baumgarte_kd)
-                cm.setBaumgarteCorrectorParameters(gains)
-                self.constraints.append(cm)
+        for child_name, exo_name in BRACE_FRAMES:
+            child = m.frames[m.getFrameId(child_name)]
+            exo = m.frames[m.getFrameId(exo_name)]
+            cm = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D,
+                m,
+                child.parentJoint,
+                child.placement,
+                exo.parentJoint,
+                exo.placement,
+                pin.ReferenceFrame.LOCAL,
+            )
+            gains = cm.m_baumgarte_parameters
+            gains.Kp = float(baumgarte_kp)
+            gains.Kd = float(baumgarte_kd)
+            cm.setBaumgarteCorrectorParameters(gains)
+            self.constraints.append(cm)
         self.constraint_data = pin.StdVec_RigidConstraintData()
         for cm in self.constraints:
             self.constraint_data.append(cm.createData())

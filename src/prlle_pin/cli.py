@@ -8,6 +8,7 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -16,6 +17,7 @@ from .anthropometry import PRESETS, SEXES, Subject
 from .errors import ParameterError, PrlleError
 from .parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, parameter_set
 from .urdf import KINDS, build_urdf, write_atomic
+from .viewer import add_view_arguments
 
 
 class _Parser(argparse.ArgumentParser):
@@ -244,6 +246,112 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _json_safe(value):
+    """NaN and inf → None, recursively, so metrics.json is strict JSON."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def _assist_levels(text: str) -> list[float]:
+    from .active import check_assist
+
+    levels = []
+    for part in str(text).split(","):
+        if part.strip():
+            levels.append(check_assist(part.strip()))
+    if not levels:
+        raise ParameterError("assist", text, "one or more fractions in [0, 1], e.g. 0,0.3,0.6")
+    return levels
+
+
+def _cmd_simulate_active(args: argparse.Namespace) -> int:
+    from .active import simulate_active
+    from .actuator import ActuatorModel
+    from .compliant import BraceCompliance
+    from .metrics import active_metrics, assist_comparison, level_key
+    from .misalignment import parse_misalignment
+    from .plots import figure7
+
+    levels = _assist_levels(args.assist)
+    offsets = parse_misalignment(args.misalignment)
+    compliance = BraceCompliance(
+        translational_stiffness=args.translational_stiffness,
+        rotational_stiffness=args.rotational_stiffness,
+        translational_damping=args.translational_damping,
+        rotational_damping=args.rotational_damping,
+    )
+    actuator_model = ActuatorModel(time_constant=args.time_constant)
+    params = _source(args)
+    results = []
+    for level in levels:
+        result = simulate_active(
+            params,
+            level,
+            plant=args.plant,
+            braces=args.braces,
+            actuator=args.actuator,
+            actuator_model=actuator_model,
+            compliance=compliance,
+            misalignment=offsets,
+            duration=args.duration,
+            dt=args.dt,
+            kp=args.kp,
+            kd=args.kd,
+            progress=sys.stderr.isatty(),
+        )
+        results.append(result)
+    out = Path(args.out)
+    per_level = {}
+    for result in results:
+        key = level_key(result.metadata["assist"])
+        where = out if len(results) == 1 else out / f"assist_{key}"
+        result.save(where, fmt=args.format)
+        per_level[key] = active_metrics(result, args.settle)
+        write_atomic(where / "metrics.json", json.dumps(_json_safe(per_level[key]), indent=2))
+    if len(results) == 1:
+        metrics = per_level[level_key(levels[0])]
+    else:
+        metrics = {
+            "assist_levels": levels,
+            "window_start_s": args.settle,
+            "peak_actuator_power_w": {k: m["peak_actuator_power_w"] for k, m in per_level.items()},
+            "peak_brace_force_n": {k: m["peak_brace_force_n"] for k, m in per_level.items()},
+            **assist_comparison(results, args.settle),
+            "levels": per_level,
+        }
+    out.mkdir(parents=True, exist_ok=True)
+    write_atomic(out / "metrics.json", json.dumps(_json_safe(metrics), indent=2))
+    if not args.no_plots:
+        figure7(results, out)
+    for key, m in per_level.items():
+        power = m["peak_actuator_power_w"]["right"]
+        row = ", ".join(
+            f"{j} {power[j]:.2f}" for j in ("hip_frontal", "hip_sagittal", "knee", "ankle")
+        )
+        print(f"assist {key}: right peak actuator power [W]: {row}")
+    if len(results) > 1:
+        red = metrics["child_torque_max_reduction_pct"]
+        for key in list(red)[1:]:
+            row = ", ".join(
+                f"{j} {red[key]['right'][j]:.1f}"
+                for j in ("hip_frontal", "hip_sagittal", "knee", "ankle")
+            )
+            print(f"assist {key}: right child max-torque reduction [%]: {row}")
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .viewer import run_view
+
+    return run_view(args, _source(args))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``prlle`` argument parser."""
     parser = _Parser(prog="prlle", description=__doc__)
@@ -292,6 +400,43 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(func=_cmd_simulate)
+
+    p = scenarios.add_parser(
+        "active", help="the exoskeleton supplies C·τ_CTC, the child the rest (Section 4.2)"
+    )
+    _add_source(p)
+    p.add_argument(
+        "--assist", required=True, help="assist fraction(s) C in [0, 1]: 0.3 or 0,0.3,0.6"
+    )
+    p.add_argument("--plant", default="coupled", help="coupled (default) or lumped")
+    p.add_argument("--braces", default="rigid", help="rigid (6D welds) or compliant")
+    p.add_argument("--actuator", default="ideal", help="ideal (τ_exo = τ_ref) or pid")
+    p.add_argument("--time-constant", type=float, default=0.01, help="actuator lag [s]")
+    p.add_argument(
+        "--misalignment",
+        default=None,
+        help="joint=offset [m] pairs, e.g. hip_frontal=0.02,knee=0.01",
+    )
+    p.add_argument("--translational-stiffness", type=float, default=5.0e3, help="[N/m]")
+    p.add_argument("--rotational-stiffness", type=float, default=50.0, help="[N·m/rad]")
+    p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
+    p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
+    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--dt", type=float, default=0.01, help="RK4 step [s]")
+    p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
+    p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
+    p.add_argument(
+        "--settle", type=float, default=10.0, help="metrics use t ≥ settle [s] (after start-up)"
+    )
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--out", required=True, help="output directory")
+    p.set_defaults(func=_cmd_simulate_active)
+
+    p = sub.add_parser("view", help="show the model and play a saved run in the browser")
+    _add_source(p)
+    add_view_arguments(p)
+    p.set_defaults(func=_cmd_view)
     return parser
 
 

@@ -1,4 +1,4 @@
-"""Figures of a run as PNG files: the paper's Figure 6 panels A–D."""
+"""Figures of runs as PNG files: the paper's Figure 6 panels A–D and Figure 7 panels A–C."""
 
 from __future__ import annotations
 
@@ -81,4 +81,68 @@ def figure6(result: SimulationResult, directory: str | Path) -> list[Path]:
     ax.set_zlabel("up y₀ [m]")
     ax.legend()
     paths.append(_save(fig, out / "fig6D_foot.png"))
+    return paths
+
+
+def _last_cycle(result: SimulationResult, cycle: float) -> np.ndarray:
+    """Rows of the last full gait cycle (all rows if the run is shorter)."""
+    t = result.t
+    keep = t >= t[-1] - cycle + 1e-9
+    return keep if t[-1] >= cycle else np.ones_like(keep)
+
+
+def figure7(
+    results: list[SimulationResult],
+    directory: str | Path,
+    side: str = "right",
+    cycle: float = 10.0,
+) -> list[Path]:
+    """Write the paper's Figure 7 panels for runs at several assist levels, over one gait cycle.
+
+    Files: fig7A_child_torques.png (the child's joint torques), fig7B_actuator_torques.png
+    (the exoskeleton's delivered torques) and fig7C_brace_forces.png (perpendicular forces).
+
+    Args:
+        results: Active runs, one per assist level.
+        directory: Output directory.
+        side: The leg shown (the paper shows the right leg).
+        cycle: Gait cycle duration [s]; the last cycle of each run is drawn.
+    """
+    out = Path(directory)
+    paths = []
+    for quantity, name, title in (
+        ("tau_child", "fig7A_child_torques.png", "child torque"),
+        ("tau_exo", "fig7B_actuator_torques.png", "actuator torque"),
+    ):
+        fig, axes = plt.subplots(1, len(ACTUATED_JOINTS), figsize=(14, 3.4))
+        for r in results:
+            keep = _last_cycle(r, cycle)
+            t = r.t[keep] - r.t[keep][0]
+            values = r.joints(side, quantity)[keep]
+            for ax, joint in zip(axes, ACTUATED_JOINTS, strict=True):
+                label = f"{100 * r.metadata.get('assist', 0):.0f} % assist"
+                ax.plot(t, values[:, JOINTS.index(joint)], label=label)
+        for ax, joint in zip(axes, ACTUATED_JOINTS, strict=True):
+            ax.set_title(f"{side} {LABELS[joint]}: {title}", fontsize=9)
+            ax.set_xlabel("gait cycle time [s]")
+            ax.grid(alpha=0.3)
+        axes[0].set_ylabel("[N·m]")
+        axes[0].legend(fontsize=8)
+        paths.append(_save(fig, out / name))
+    fig, axes = plt.subplots(1, len(BRACE_NAMES), figsize=(12, 3.4))
+    for r in results:
+        keep = _last_cycle(r, cycle)
+        t = r.t[keep] - r.t[keep][0]
+        for ax, brace in zip(axes, BRACE_NAMES, strict=True):
+            f = r.series[f"{side}.{brace}_brace.force_perp"][keep]
+            if np.all(np.isfinite(f)):
+                ax.plot(t, f, label=f"{100 * r.metadata.get('assist', 0):.0f} % assist")
+    for ax, brace in zip(axes, BRACE_NAMES, strict=True):
+        ax.set_title(f"{side} {brace} brace, perpendicular force", fontsize=9)
+        ax.set_xlabel("gait cycle time [s]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("[N]")
+    if axes[0].lines:
+        axes[0].legend(fontsize=8)
+    paths.append(_save(fig, out / "fig7C_brace_forces.png"))
     return paths

@@ -16,7 +16,17 @@ import numpy as np
 from .device import JOINTS, SIDES
 from .errors import ParameterError, PrlleError
 
-JOINT_QUANTITIES = ("q", "v", "a", "q_desired", "v_desired", "a_desired", "tau_exo", "tau_child")
+JOINT_QUANTITIES = (
+    "q",
+    "v",
+    "a",
+    "q_desired",
+    "v_desired",
+    "a_desired",
+    "tau_exo",
+    "tau_child",
+    "tau_ref",
+)
 CHILD_QUANTITIES = ("q_child", "v_child")
 BRACE_NAMES = ("thigh", "shank", "foot")
 BRACE_QUANTITIES = ("fx", "fy", "fz", "tx", "ty", "tz", "force_perp")

@@ -12,20 +12,18 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import pinocchio as pin
-from tqdm import tqdm
 
 from . import __version__
 from .control import ComputedTorqueController
 from .device import JOINTS, SIDES
 from .dh import foot_position_closed_form
 from .errors import ParameterError, PrlleError
+from .integrate import MAX_SPEED, rk4
 from .parameters import ModelParameters
-from .result import SimulationResult
+from .result import BRACE_NAMES, SimulationResult
 from .urdf import build_urdf, load_pinocchio, tree_prefix
 
 PLANTS = ("lumped", "coupled")
-#: A joint speed above this [rad/s] is taken as divergence.
-MAX_SPEED = 1e3
 
 
 class SimulationDivergedError(PrlleError):
@@ -110,6 +108,68 @@ class LumpedPlant:
         return pin.aba(self.model, self.data, q, v, tau)
 
 
+def check_settings(plant: str, dt: float, duration: float) -> tuple[float, float]:
+    """Validate the plant name, dt [s] and duration [s] (ParameterError naming the field)."""
+    if plant not in PLANTS:
+        raise ParameterError("plant", plant, f"one of {', '.join(PLANTS)}")
+    return _check_positive("dt", dt), _check_positive("duration", duration)
+
+
+def desired_grid(gait, index: np.ndarray, n: int, dt: float, nv: int) -> tuple[np.ndarray, ...]:
+    """q_d, q̇_d, q̈_d on the half-step grid t = j dt/2, j = 0…2n, in a model's joint order.
+
+    Args:
+        gait: A `GaitTrajectory`.
+        index: Each (side, joint)'s column, SIDES × JOINTS order.
+        n: Number of steps.
+        dt: Step [s].
+        nv: Number of columns.
+    """
+    grid = np.arange(2 * n + 1) * (dt / 2.0)
+    qd, vd, ad = (np.zeros((len(grid), nv)) for _ in range(3))
+    for s, side in enumerate(SIDES):
+        q_s, v_s, a_s = gait.desired(grid, side)
+        cols = index[5 * s : 5 * s + 5]
+        qd[:, cols], vd[:, cols], ad[:, cols] = q_s, v_s, a_s
+    return qd, vd, ad
+
+
+class RunLog:
+    """Preallocated per-step arrays of a run, columns in the lumped model's joint order.
+
+    Attributes:
+        q, v, a: Exoskeleton joint state and acceleration (n+1, 10).
+        tau_exo, tau_child, tau_ref: Torques [N·m] (n+1, 10).
+        q_child, v_child: The child's joints on the coupled plant.
+        wrenches: Brace wrenches (n+1, 2, 3, 6), NaN without braces.
+    """
+
+    def __init__(self, n: int, nv: int = 10) -> None:
+        self.q, self.v, self.a = (np.zeros((n + 1, nv)) for _ in range(3))
+        self.tau_exo, self.tau_child, self.tau_ref = (np.zeros((n + 1, nv)) for _ in range(3))
+        self.q_child, self.v_child = np.zeros((n + 1, nv)), np.zeros((n + 1, nv))
+        self.wrenches = np.full((n + 1, len(SIDES), 3, 6), np.nan)
+
+
+def divergence_handler(*orders: np.ndarray):
+    """A callback for `integrate.rk4` that names the side and joint of the fastest speed.
+
+    Args:
+        orders: Index arrays (SIDES × JOINTS order) of the plant's joint trees, searched in turn.
+    """
+
+    def diverged(t: float, speed: np.ndarray) -> None:
+        worst = int(np.argmax(np.where(np.isfinite(speed), speed, np.inf)))
+        for order in orders:
+            hits = np.where(order == worst)[0]
+            if len(hits):
+                slot = int(hits[0])
+                raise SimulationDivergedError(t, SIDES[slot // 5], JOINTS[slot % 5], speed[worst])
+        raise SimulationDivergedError(t, "?", f"v[{worst}]", speed[worst])
+
+    return diverged
+
+
 def simulate_passive(
     params: ModelParameters,
     *,
@@ -144,10 +204,7 @@ def simulate_passive(
         ParameterError: Unknown plant, non-positive dt or duration.
         SimulationDivergedError: The state blew up (time, leg and joint named).
     """
-    if plant not in PLANTS:
-        raise ParameterError("plant", plant, f"one of {', '.join(PLANTS)}")
-    dt = _check_positive("dt", dt)
-    duration = _check_positive("duration", duration)
+    dt, duration = check_settings(plant, dt, duration)
     if gait is None:
         from .gait import GaitTrajectory
 
@@ -157,19 +214,14 @@ def simulate_passive(
     n = int(round(duration / dt))
     nv = sim.model.nv
     idx = sim.index
-
-    # desired trajectory and disturbance on the half-step grid, in the model's joint order
-    grid = np.arange(2 * n + 1) * (dt / 2.0)
-    qd, vd, ad = (np.zeros((len(grid), nv)) for _ in range(3))
-    for s, side in enumerate(SIDES):
-        q_s, v_s, a_s = gait.desired(grid, side)
-        cols = idx[5 * s : 5 * s + 5]
-        qd[:, cols], vd[:, cols], ad[:, cols] = q_s, v_s, a_s
-    dist = np.zeros((len(grid), nv))
+    qd, vd, ad = desired_grid(gait, idx, n, dt, nv)
+    dist = np.zeros_like(qd)
     if disturbance is not None:
         side_index = SIDES.index(disturbance.side)
+        grid = np.arange(2 * n + 1) * (dt / 2.0)
         dist[:, idx[5 * side_index : 5 * side_index + 5]] = disturbance.torque(grid)
 
+    log = RunLog(n, nv)
     coupled = None
     if plant == "coupled":
         from .braces import CoupledPlant
@@ -180,87 +232,33 @@ def simulate_passive(
         ex[idx] = coupled.index
         child_ix = np.empty(nv, dtype=int)
         child_ix[idx] = coupled.child_index
-        ncv = coupled.model.nv
-        tau_full = np.zeros(ncv)
+        tau_full = np.zeros(coupled.model.nv)
 
-        def f(x, xv, j):
+        def f(x, xv, _s, j):
             tau = ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) + dist[j]
             tau_full[ex] = tau
-            return coupled.acceleration(x, xv, tau_full), tau
+            return coupled.acceleration(x, xv, tau_full), None, tau
 
-        q, v = np.zeros(ncv), np.zeros(ncv)
+        def record(k, x, xv, _s, a, tau):
+            log.q[k], log.v[k], log.a[k], log.tau_exo[k] = x[ex], xv[ex], a[ex], tau
+            log.q_child[k], log.v_child[k] = x[child_ix], xv[child_ix]
+            log.wrenches[k] = coupled.brace_wrenches()
+
+        q0 = np.zeros(coupled.model.nv)
+        diverged = divergence_handler(coupled.index, coupled.child_index)
     else:
 
-        def f(x, xv, j):
+        def f(x, xv, _s, j):
             tau = ctc(x, xv, qd[j], vd[j], ad[j]) + dist[j]
-            return sim.acceleration(x, xv, tau), tau
+            return sim.acceleration(x, xv, tau), None, tau
 
-        q, v = np.zeros(nv), np.zeros(nv)
-    log_q, log_v, log_a, log_tau = (np.empty((n + 1, nv)) for _ in range(4))
-    log_qc, log_vc = np.zeros((n + 1, nv)), np.zeros((n + 1, nv))
-    log_w = np.full((n + 1, len(SIDES), 3, 6), np.nan)
-    h = dt
-    for k in tqdm(
-        range(n + 1), disable=not progress, desc=f"passive/{plant}", unit="step", mininterval=0.25
-    ):
-        j = 2 * k
-        a1, tau1 = f(q, v, j)
-        if coupled is None:
-            log_q[k], log_v[k], log_a[k], log_tau[k] = q, v, a1, tau1
-        else:
-            log_q[k], log_v[k], log_a[k], log_tau[k] = q[ex], v[ex], a1[ex], tau1
-            log_qc[k], log_vc[k] = q[child_ix], v[child_ix]
-            log_w[k] = coupled.brace_wrenches()
-        if k == n:
-            break
-        q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
-        a2, _ = f(q2, v2, j + 1)
-        q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
-        a3, _ = f(q3, v3, j + 1)
-        q4, v4 = q + h * v3, v + h * a3
-        a4, _ = f(q4, v4, j + 2)
-        q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-        v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        speed = np.abs(v)
-        if not speed.max() < MAX_SPEED:  # also catches NaN
-            worst = int(np.argmax(np.where(np.isfinite(speed), speed, np.inf)))
-            order = idx if coupled is None else coupled.index
-            hits = np.where(order == worst)[0]
-            if coupled is not None and len(hits) == 0:
-                hits = np.where(coupled.child_index == worst)[0]
-            slot = int(hits[0])
-            raise SimulationDivergedError(
-                (k + 1) * h, SIDES[slot // 5], JOINTS[slot % 5], speed[worst]
-            )
+        def record(k, x, xv, _s, a, tau):
+            log.q[k], log.v[k], log.a[k], log.tau_exo[k] = x, xv, a, tau
 
-    t = np.arange(n + 1) * dt
-    arrays: dict[str, np.ndarray] = {}
-    for s, side in enumerate(SIDES):
-        for jn, joint in enumerate(JOINTS):
-            c = idx[5 * s + jn]
-            key = f"{side}.{joint}."
-            arrays[key + "q"], arrays[key + "v"], arrays[key + "a"] = (
-                log_q[:, c],
-                log_v[:, c],
-                log_a[:, c],
-            )
-            arrays[key + "q_desired"] = qd[::2, c]
-            arrays[key + "v_desired"] = vd[::2, c]
-            arrays[key + "a_desired"] = ad[::2, c]
-            arrays[key + "tau_exo"] = log_tau[:, c]
-            arrays[key + "tau_child"] = np.zeros(n + 1)
-            if coupled is not None:
-                arrays[key + "q_child"] = log_qc[:, c]
-                arrays[key + "v_child"] = log_vc[:, c]
-        if coupled is not None:
-            for b, brace in enumerate(("thigh", "shank", "foot")):
-                w = log_w[:, s, b]
-                for i, comp in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
-                    arrays[f"{side}.{brace}_brace.{comp}"] = w[:, i]
-                arrays[f"{side}.{brace}_brace.force_perp"] = w[:, 1]
-        foot = _foot_points(sim, log_q, side)
-        for axis, values in zip("xyz", foot.T, strict=True):
-            arrays[f"{side}.foot.{axis}"] = values
+        q0 = np.zeros(nv)
+        diverged = divergence_handler(idx)
+    rk4(f, q0, q0.copy(), None, n, dt, record, diverged, progress=progress, desc=f"passive/{plant}")
+    log.tau_ref[:] = log.tau_exo
     metadata = {
         "scenario": "passive",
         "parameter_set": params.name,
@@ -277,7 +275,50 @@ def simulate_passive(
         "package_version": __version__,
         "notes": list(params.notes),
     }
-    return SimulationResult.from_arrays(t, arrays, metadata, child_joints=coupled is not None)
+    return assemble_result(sim, log, (qd, vd, ad), metadata, coupled is not None)
+
+
+def assemble_result(
+    sim: LumpedPlant,
+    log: RunLog,
+    desired: tuple[np.ndarray, np.ndarray, np.ndarray],
+    metadata: dict,
+    coupled: bool,
+    dt: float | None = None,
+) -> SimulationResult:
+    """The `SimulationResult` of a run from its log and half-step desired grid."""
+    n = len(log.q) - 1
+    t = np.arange(n + 1) * float(metadata["dt"] if dt is None else dt)
+    qd, vd, ad = desired
+    idx = sim.index
+    arrays: dict[str, np.ndarray] = {}
+    for s, side in enumerate(SIDES):
+        for jn, joint in enumerate(JOINTS):
+            c = idx[5 * s + jn]
+            key = f"{side}.{joint}."
+            arrays[key + "q"], arrays[key + "v"], arrays[key + "a"] = (
+                log.q[:, c],
+                log.v[:, c],
+                log.a[:, c],
+            )
+            arrays[key + "q_desired"] = qd[::2, c]
+            arrays[key + "v_desired"] = vd[::2, c]
+            arrays[key + "a_desired"] = ad[::2, c]
+            arrays[key + "tau_exo"] = log.tau_exo[:, c]
+            arrays[key + "tau_child"] = log.tau_child[:, c]
+            arrays[key + "tau_ref"] = log.tau_ref[:, c]
+            if coupled:
+                arrays[key + "q_child"] = log.q_child[:, c]
+                arrays[key + "v_child"] = log.v_child[:, c]
+        for b, brace in enumerate(BRACE_NAMES):
+            w = log.wrenches[:, s, b]
+            for i, comp in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
+                arrays[f"{side}.{brace}_brace.{comp}"] = w[:, i]
+            arrays[f"{side}.{brace}_brace.force_perp"] = w[:, 1]
+        foot = _foot_points(sim, log.q, side)
+        for axis, values in zip("xyz", foot.T, strict=True):
+            arrays[f"{side}.foot.{axis}"] = values
+    return SimulationResult.from_arrays(t, arrays, metadata, child_joints=coupled)
 
 
 def _foot_points(sim: LumpedPlant, log_q: np.ndarray, side: str) -> np.ndarray:

@@ -1,0 +1,260 @@
+"""The active-user scenario (Section 4.2): the exoskeleton supplies C·τ_CTC, the child the rest.
+
+Control (the paper's Fig. 3):
+
+- τ_CTC is the computed torque of the passive scenario (Eq. 11 on the lumped model) at the
+  exoskeleton's measured state; the reference of each actuated joint is τ_ref = C τ_CTC.
+- The four actuated joints per leg (hip frontal, hip sagittal, knee, ankle) deliver τ_exo through
+  the actuator model and its torque PID (`actuator.py`), or exactly τ_ref with ideal actuators.
+  The hip transverse joint of the device is passive: it turns freely with the child (τ_exo = 0).
+- The child is a computed-torque controller too, with the same internal model (its own body and
+  the device it wears, i.e. the lumped model) and the same gains, at its own joints' state. It
+  feels the device's torque and supplies what is still needed: τ_child = τ_CTC(q_c, q̇_c) − τ_exo.
+  With aligned axes and ideal actuators τ_child = (1 − C) τ_CTC exactly; the actuators' lag and
+  misaligned axes (where the device's torque reaches the child's joints through the braces, not
+  one to one) make the child's share differ from 1 − C, and the child's feedback keeps the gait.
+
+Plants: ``"coupled"`` (child and exoskeleton trees with rigid or compliant braces; compliant ones
+allow misaligned axes) and ``"lumped"`` (one chain per leg carrying τ_exo + τ_child; no braces).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+import pinocchio as pin
+
+from . import __version__
+from .actuator import ActuatorBank, ActuatorModel, TorquePID
+from .control import ComputedTorqueController
+from .device import JOINTS, SIDES
+from .errors import ParameterError
+from .integrate import rk4
+from .parameters import ModelParameters
+from .result import SimulationResult
+from .simulate import (
+    LumpedPlant,
+    RunLog,
+    assemble_result,
+    check_settings,
+    desired_grid,
+    divergence_handler,
+)
+
+ACTUATORS = ("ideal", "pid")
+BRACES = ("rigid", "compliant")
+#: Joints with a motor on each leg (the hip transverse joint is passive).
+ACTUATED = tuple(j for j in JOINTS if j != "hip_transverse")
+
+
+def check_assist(value: float) -> float:
+    """An assist fraction C in [0, 1], or a ParameterError naming it."""
+    try:
+        c = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError("assist", value, "a fraction in [0, 1]") from None
+    if not 0.0 <= c <= 1.0:
+        raise ParameterError("assist", value, "a fraction in [0, 1]")
+    return c
+
+
+def simulate_active(
+    params: ModelParameters,
+    assist: float,
+    *,
+    gait=None,
+    plant: str = "coupled",
+    braces: str = "rigid",
+    actuator: str = "ideal",
+    actuator_model: ActuatorModel | None = None,
+    pid: TorquePID | None = None,
+    compliance=None,
+    misalignment=None,
+    duration: float = 30.0,
+    dt: float = 0.01,
+    kp: float | np.ndarray = 25.0,
+    kd: float | np.ndarray | None = None,
+    child_kp: float | np.ndarray | None = None,
+    child_kd: float | np.ndarray | None = None,
+    transverse_stiffness: float = 100.0,
+    transverse_damping: float = 0.5,
+    progress: bool = False,
+) -> SimulationResult:
+    """Run the active-user scenario at assist fraction ``assist``.
+
+    Args:
+        params: Parameter set (or subject) of plant, controller and the child's internal model.
+        assist: C in [0, 1]: 0 the child does everything, 1 the exoskeleton does.
+        gait: A `GaitTrajectory` (default: the paper's gait).
+        plant: ``"coupled"`` or ``"lumped"``.
+        braces: ``"rigid"`` (6D welds) or ``"compliant"`` (6D spring–dampers), coupled plant.
+        actuator: ``"ideal"`` (τ_exo = τ_ref) or ``"pid"`` (lag + torque PID).
+        actuator_model: Motor, gear and driver (default `ActuatorModel()`).
+        pid: Torque PID (default `TorquePID.imc` of the actuator, λ = 10 ms).
+        compliance: A `BraceCompliance` for compliant braces (default values in `compliant.py`).
+        misalignment: {joint: offset [m]} or ``"hip_frontal=0.02,…"``; needs compliant braces.
+        duration: Simulated time [s].
+        dt: RK4 step [s].
+        kp: Proportional gain(s) of the device's and the child's computed torque [1/s²].
+        kd: Derivative gain(s) [1/s]; default 2√kp.
+        child_kp: The child's proportional gain(s) [1/s²]; default ``kp``.
+        child_kd: The child's derivative gain(s) [1/s]; default 2√child_kp.
+        transverse_stiffness: Spring holding the device's passive hip transverse joint at 0
+            [N·m/rad].
+        transverse_damping: Its damper [N·m·s/rad].
+        progress: Show a progress bar.
+
+    Returns:
+        The run, with the passive run's columns (τ_exo the delivered torque, τ_child the child's,
+        τ_ref the actuators' reference).
+
+    Raises:
+        ParameterError: Bad assist, plant, braces, actuator, misalignment or step.
+        SimulationDivergedError: The state blew up.
+    """
+    from .misalignment import parse_misalignment
+
+    assist = check_assist(assist)
+    dt, duration = check_settings(plant, dt, duration)
+    if braces not in BRACES:
+        raise ParameterError("braces", braces, f"one of {', '.join(BRACES)}")
+    if actuator not in ACTUATORS:
+        raise ParameterError("actuator", actuator, f"one of {', '.join(ACTUATORS)}")
+    offsets = parse_misalignment(misalignment)
+    if any(offsets.values()) and (plant != "coupled" or braces != "compliant"):
+        raise ParameterError(
+            "misalignment",
+            misalignment,
+            "zero unless plant is coupled and braces compliant (rigid welds lock a misaligned "
+            "joint)",
+        )
+    if gait is None:
+        from .gait import GaitTrajectory
+
+        gait = GaitTrajectory.paper()
+
+    sim = LumpedPlant(params)
+    nv = sim.model.nv
+    idx = sim.index
+    # the controllers' internal model knows no motor inertia, whatever the plant has
+    internal = pin.Model(sim.model)
+    device_ctc = ComputedTorqueController(internal, kp, kd)
+    child_ctc = (
+        device_ctc
+        if child_kp is None and child_kd is None
+        else ComputedTorqueController(internal, kp if child_kp is None else child_kp, child_kd)
+    )
+    n = int(round(duration / dt))
+    qd, vd, ad = desired_grid(gait, idx, n, dt, nv)
+    motor = np.zeros(nv, dtype=bool)
+    for s, _side in enumerate(SIDES):
+        for j, joint in enumerate(JOINTS):
+            motor[idx[5 * s + j]] = joint in ACTUATED
+    n_motor = int(motor.sum())
+
+    act_model = actuator_model or ActuatorModel()
+    bank = None
+    if actuator == "pid":
+        bank = ActuatorBank(n_motor, act_model, pid or TorquePID.imc(act_model))
+        rate = bank.fastest_rate()
+        if dt * rate > 2.5:
+            raise ParameterError(
+                "dt", dt, f"≤ {2.5 / rate:.3g} s for the actuator loop (fastest rate {rate:.3g}/s)"
+            )
+
+    coupled = None
+    if plant == "coupled":
+        if braces == "rigid":
+            from .braces import CoupledPlant
+
+            coupled = CoupledPlant(params)
+        else:
+            from .compliant import CompliantCoupledPlant
+
+            coupled = CompliantCoupledPlant(params, compliance, offsets)
+            limit = coupled.max_stable_dt()
+            if dt > limit:
+                raise ParameterError(
+                    "dt", dt, f"≤ {limit:.3g} s for these brace stiffnesses (RK4 stability)"
+                )
+        model = coupled.model
+        ex = np.empty(nv, dtype=int)
+        ex[idx] = coupled.index
+        cx = np.empty(nv, dtype=int)
+        cx[idx] = coupled.child_index
+        diverged = divergence_handler(coupled.index, coupled.child_index)
+    else:
+        model = sim.model
+        ex = cx = np.arange(nv)
+        diverged = divergence_handler(idx)
+    if act_model.rotor_inertia:
+        model.armature[ex[motor]] += act_model.reflected_inertia
+    tau_full = np.zeros(model.nv)
+    for name, value in (
+        ("transverse_stiffness", transverse_stiffness),
+        ("transverse_damping", transverse_damping),
+    ):
+        if not (np.isfinite(value) and value >= 0.0):
+            raise ParameterError(name, value, "a non-negative number")
+
+    def f(q, v, s, j):
+        qe, ve = q[ex], v[ex]
+        tau_ref = assist * device_ctc(qe, ve, qd[j], vd[j], ad[j])
+        tau_ref[~motor] = 0.0
+        tau_exo = -transverse_stiffness * qe - transverse_damping * ve
+        tau_exo[motor] = 0.0
+        if bank is None:
+            tau_exo[motor] = tau_ref[motor]
+            sdot = None
+        else:
+            tau_exo[motor] = bank.torque(s)
+            sdot = bank.derivative(s, tau_ref[motor])
+        tau_child = child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j]) - tau_exo
+        if coupled is None:
+            a = sim.acceleration(q, v, tau_exo + tau_child)
+        else:
+            tau_full[ex] = tau_exo
+            tau_full[cx] = tau_child
+            a = coupled.acceleration(q, v, tau_full)
+        return a, sdot, (tau_exo, tau_child, tau_ref)
+
+    log = RunLog(n, nv)
+
+    def record(k, q, v, _s, a, out):
+        log.q[k], log.v[k], log.a[k] = q[ex], v[ex], a[ex]
+        log.tau_exo[k], log.tau_child[k], log.tau_ref[k] = out
+        if coupled is not None:
+            log.q_child[k], log.v_child[k] = q[cx], v[cx]
+            log.wrenches[k] = coupled.brace_wrenches()
+
+    q0 = np.zeros(model.nv)
+    s0 = None if bank is None else np.zeros(bank.state_size)
+    label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if coupled is not None else "")
+    rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, progress=progress, desc=label)
+    metadata = {
+        "scenario": "active",
+        "assist": assist,
+        "parameter_set": params.name,
+        "subject": asdict(params.subject) if params.subject else None,
+        "plant": plant,
+        "braces": braces if coupled is not None else None,
+        "compliance": asdict(coupled.compliance) if hasattr(coupled, "compliance") else None,
+        "misalignment_m": offsets,
+        "actuator": actuator,
+        "actuator_model": asdict(act_model),
+        "pid": asdict(bank.pid) if bank else None,
+        "transverse_spring": [transverse_stiffness, transverse_damping],
+        "kp": device_ctc.kp.tolist(),
+        "kd": device_ctc.kd.tolist(),
+        "child_kp": child_ctc.kp.tolist(),
+        "child_kd": child_ctc.kd.tolist(),
+        "dt": dt,
+        "duration": duration,
+        "integrator": "rk4",
+        "seed": None,
+        "gait": getattr(gait, "description", "paper"),
+        "package_version": __version__,
+        "notes": list(params.notes),
+    }
+    return assemble_result(sim, log, (qd, vd, ad), metadata, coupled is not None)
