@@ -346,6 +346,19 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import Settings, reproduce
+
+    settings = Settings(
+        quick=args.quick, kp=args.kp, workers=args.workers, scheduler=args.scheduler
+    )
+    outcome = reproduce(args.out, settings, progress=sys.stderr.isatty())
+    for part, seconds in outcome.part_times.items():
+        print(f"{part:>8}: {seconds:7.2f} s")
+    print(f"wrote {outcome.report_paths[0]} and {outcome.report_paths[1]}")
+    return 0
+
+
 def _cmd_view(args: argparse.Namespace) -> int:
     from .viewer import run_view
 
@@ -432,6 +445,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true")
     p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(func=_cmd_simulate_active)
+
+    p = sub.add_parser(
+        "reproduce", help="rerun the paper's experiments; write report.md/.html and every run"
+    )
+    p.add_argument("--out", default="reproduction", help="output directory (default reproduction)")
+    p.add_argument(
+        "--quick", action="store_true", help="13-s active runs (metrics after 3 s), for CI"
+    )
+    p.add_argument("--kp", type=float, default=25.0, help="controller gain K_p [1/s²]")
+    p.add_argument("--workers", type=int, default=1, help="processes for the runs (default 1)")
+    p.add_argument(
+        "--scheduler", default=None, help="dask (a local cluster) or a tcp://host:port address"
+    )
+    p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("view", help="show the model and play a saved run in the browser")
     _add_source(p)
