@@ -349,8 +349,16 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import Settings, reproduce
 
+    parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
+    for part in parts:
+        if part not in ("passive", "active"):
+            raise ParameterError("parts", args.parts, "passive, active or passive,active")
     settings = Settings(
-        quick=args.quick, kp=args.kp, workers=args.workers, scheduler=args.scheduler
+        quick=args.quick,
+        kp=args.kp,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        parts=parts,
     )
     outcome = reproduce(args.out, settings, progress=sys.stderr.isatty())
     for part, seconds in outcome.part_times.items():
@@ -455,6 +463,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--kp", type=float, default=25.0, help="controller gain K_p [1/s²]")
     p.add_argument("--workers", type=int, default=1, help="processes for the runs (default 1)")
+    p.add_argument(
+        "--parts", default="passive,active", help="which scenarios to run (default passive,active)"
+    )
     p.add_argument(
         "--scheduler", default=None, help="dask (a local cluster) or a tcp://host:port address"
     )
