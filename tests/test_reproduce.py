@@ -116,7 +116,6 @@ def test_process_pool_gives_the_sequential_results_in_order():
 
 def test_dask_cluster_gives_the_sequential_results_in_order():
     """A local Dask cluster returns the same runs, bit for bit and in the order given."""
-    pytest.importorskip("dask.distributed", reason="the optional dist extra")
     _same(run_specs(SPECS), run_specs(SPECS, workers=1, scheduler="dask"))
 
 

@@ -27,11 +27,12 @@ import pinocchio as pin
 
 from . import __version__
 from .actuator import ActuatorBank, ActuatorModel, TorquePID
+from .anthropometry import Subject
 from .control import ComputedTorqueController
 from .device import JOINTS, SIDES
 from .errors import ParameterError
 from .integrate import rk4
-from .parameters import ModelParameters
+from .parameters import ModelParameters, as_parameters
 from .result import SimulationResult
 from .simulate import (
     LumpedPlant,
@@ -60,7 +61,7 @@ def check_assist(value: float) -> float:
 
 
 def simulate_active(
-    params: ModelParameters,
+    params: ModelParameters | str | Subject,
     assist: float,
     *,
     gait=None,
@@ -84,7 +85,8 @@ def simulate_active(
     """Run the active-user scenario at assist fraction ``assist``.
 
     Args:
-        params: Parameter set (or subject) of plant, controller and the child's internal model.
+        params: Parameter set of plant, controller and the child's internal model, or its
+            source (a set's name or a `Subject`, see `parameter_set`).
         assist: C in [0, 1]: 0 the child does everything, 1 the exoskeleton does.
         gait: A `GaitTrajectory` (default: the paper's gait).
         plant: ``"coupled"`` or ``"lumped"``.
@@ -117,6 +119,7 @@ def simulate_active(
 
     assist = check_assist(assist)
     dt, duration = check_settings(plant, dt, duration)
+    params = as_parameters(params)
     if braces not in BRACES:
         raise ParameterError("braces", braces, f"one of {', '.join(BRACES)}")
     if actuator not in ACTUATORS:

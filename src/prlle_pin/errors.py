@@ -23,11 +23,10 @@ class DeviceFitError(ParameterError):
     def __init__(self, quantity: str, value: float, low: float, high: float, unit: str) -> None:
         self.low = low
         self.high = high
-        super().__init__(
-            quantity,
-            value,
-            f"the device's range {low:g}–{high:g} {unit} (the child's {quantity} is "
-            f"{value:.4g} {unit})",
+        super().__init__(quantity, value, f"the device's range {low:g}–{high:g} {unit}")
+        self.args = (
+            f"the device does not fit this child: {quantity} {value:.4g} {unit} is outside the "
+            f"device's range {low:g}–{high:g} {unit}",
         )
 
 

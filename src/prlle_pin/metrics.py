@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .device import JOINTS, SIDES
+from .device import ACTUATED_JOINTS, JOINTS, SIDES
 from .result import BRACE_NAMES, SimulationResult
 
 
@@ -78,12 +78,18 @@ def passive_metrics(result: SimulationResult, settle: float = 10.0) -> dict:
 
 
 def peak_actuator_power(result: SimulationResult, start: float = 0.0) -> dict:
-    """Peak |τ_exo · q̇| per side and joint [W] over t ≥ ``start`` [s] (Table 8)."""
+    """Peak |τ_exo · q̇| per side and driven joint [W] over t ≥ ``start`` [s] (Table 8).
+
+    Active runs list the four motors (the device's hip transverse joint is passive: its
+    centring spring is not an actuator); passive runs drive all five joints, as the paper does.
+    """
     keep = _window(result, start)
+    driven = ACTUATED_JOINTS if result.metadata.get("scenario") == "active" else JOINTS
     out = {}
     for side in SIDES:
         power = result.joints(side, "tau_exo")[keep] * result.joints(side, "v")[keep]
-        out[side] = _per_joint(np.max(np.abs(power), axis=0))
+        peak = _per_joint(np.max(np.abs(power), axis=0))
+        out[side] = {j: peak[j] for j in driven}
     return out
 
 

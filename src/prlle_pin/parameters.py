@@ -138,7 +138,7 @@ def _repair_link1(link: LinkInertia, label: str, strict: bool, notes: list[str])
         "only about z0 = ∓y1, so only I_yy (kept, with the CoM) enters the dynamics."
     )
     notes.append(message)
-    warnings.warn(message, InertiaRepairWarning, stacklevel=3)
+    warnings.warn(message, InertiaRepairWarning, stacklevel=4)  # the caller of parameter_set
     return repaired
 
 
@@ -280,3 +280,8 @@ __all__ = [
     "InertiaRepairWarning",
     "parameter_set",
 ]
+
+
+def as_parameters(source: ModelParameters | str | Subject) -> ModelParameters:
+    """``source`` itself if it is a `ModelParameters`, else `parameter_set(source)`."""
+    return source if isinstance(source, ModelParameters) else parameter_set(source)

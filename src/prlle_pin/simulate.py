@@ -14,12 +14,13 @@ import numpy as np
 import pinocchio as pin
 
 from . import __version__
+from .anthropometry import Subject
 from .control import ComputedTorqueController
 from .device import JOINTS, SIDES
 from .dh import foot_position_closed_form
 from .errors import ParameterError, PrlleError
 from .integrate import MAX_SPEED, rk4
-from .parameters import ModelParameters
+from .parameters import ModelParameters, as_parameters
 from .result import BRACE_NAMES, SimulationResult
 from .urdf import build_urdf, load_pinocchio, tree_prefix
 
@@ -171,7 +172,7 @@ def divergence_handler(*orders: np.ndarray):
 
 
 def simulate_passive(
-    params: ModelParameters,
+    params: ModelParameters | str | Subject,
     *,
     gait=None,
     plant: str = "lumped",
@@ -185,7 +186,8 @@ def simulate_passive(
     """The passive-user scenario: the exoskeleton supplies every torque, the child none.
 
     Args:
-        params: Parameter set of plant and controller.
+        params: Parameter set of plant and controller, or its source (a set's name or a
+            `Subject`, see `parameter_set`).
         gait: A `GaitTrajectory` (default: the paper's gait).
         plant: ``"lumped"`` (the lumped model itself, the paper's Simulink model) or
             ``"coupled"`` (child and exoskeleton trees joined by rigid braces, the paper's
@@ -205,6 +207,7 @@ def simulate_passive(
         SimulationDivergedError: The state blew up (time, leg and joint named).
     """
     dt, duration = check_settings(plant, dt, duration)
+    params = as_parameters(params)
     if gait is None:
         from .gait import GaitTrajectory
 
