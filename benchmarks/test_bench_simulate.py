@@ -134,3 +134,33 @@ def test_prlle_coupled_run(benchmark):
         np.nanmax(np.abs(result.series["right.knee.q"] - result.series["right.knee.q_child"]))
         < 1e-6
     )
+
+
+@pytest.mark.benchmark(group="active-30s")
+def test_bare_constraint_dynamics_loop_active_baseline(benchmark):
+    from prlle_pin.braces import CoupledPlant
+
+    plant = CoupledPlant(PARAMS)
+    n, dt = 3000, 0.01
+    qd, vd, ad = _desired_lumped_order(n, dt)
+    benchmark.pedantic(bare_coupled_loop, (plant, qd, vd, ad, n, dt), rounds=2, iterations=1)
+
+
+@pytest.mark.benchmark(group="active-30s")
+def test_active_rigid_ideal_run(benchmark):
+    from prlle_pin.active import simulate_active
+
+    benchmark.pedantic(simulate_active, (PARAMS, 0.3), {"duration": 30.0}, rounds=2, iterations=1)
+
+
+@pytest.mark.benchmark(group="active-30s")
+def test_active_compliant_pid_misaligned_run(benchmark):
+    from prlle_pin.active import simulate_active
+
+    benchmark.pedantic(
+        simulate_active,
+        (PARAMS, 0.3),
+        {"duration": 30.0, "braces": "compliant", "actuator": "pid", "misalignment": "knee=0.02"},
+        rounds=2,
+        iterations=1,
+    )

@@ -49,6 +49,23 @@ BRACES = ("rigid", "compliant")
 ACTUATED = tuple(j for j in JOINTS if j != "hip_transverse")
 
 
+DEFAULT_DT = 0.01
+#: Steps tried, largest first, when the default is too long for the actuators or the braces.
+NICE_STEPS = (0.01, 0.005, 0.0025, 0.002, 0.001, 0.0005, 0.00025, 0.0002, 0.0001, 5e-5, 2e-5, 1e-5)
+
+
+def _step(dt: float, requested: float | None, limit: float, why: str) -> float:
+    """``dt`` if it is within ``limit`` [s]; else the largest nice step that is (default only)."""
+    if dt <= limit:
+        return dt
+    if requested is not None:
+        raise ParameterError("dt", requested, f"≤ {limit:.3g} s for {why} (RK4 stability)")
+    for step in NICE_STEPS:
+        if step <= limit:
+            return step
+    raise ParameterError("dt", dt, f"≤ {limit:.3g} s for {why}: stiffer than this tool supports")
+
+
 def check_assist(value: float) -> float:
     """An assist fraction C in [0, 1], or a ParameterError naming it."""
     try:
@@ -73,7 +90,7 @@ def simulate_active(
     compliance=None,
     misalignment=None,
     duration: float = 30.0,
-    dt: float = 0.01,
+    dt: float | None = None,
     kp: float | np.ndarray = 25.0,
     kd: float | np.ndarray | None = None,
     child_kp: float | np.ndarray | None = None,
@@ -97,7 +114,9 @@ def simulate_active(
         compliance: A `BraceCompliance` for compliant braces (default values in `compliant.py`).
         misalignment: {joint: offset [m]} or ``"hip_frontal=0.02,…"``; needs compliant braces.
         duration: Simulated time [s].
-        dt: RK4 step [s].
+        dt: RK4 step [s]; default 0.01 s, or the largest of 0.005, 0.0025, 0.002, 0.001, … s
+            that the actuator loop and the brace springs allow (RK4 stability). A given dt
+            beyond that limit is an error.
         kp: Proportional gain(s) of the device's and the child's computed torque [1/s²].
         kd: Derivative gain(s) [1/s]; default 2√kp.
         child_kp: The child's proportional gain(s) [1/s²]; default ``kp``.
@@ -118,7 +137,8 @@ def simulate_active(
     from .misalignment import parse_misalignment
 
     assist = check_assist(assist)
-    dt, duration = check_settings(plant, dt, duration)
+    requested = dt
+    dt, duration = check_settings(plant, DEFAULT_DT if dt is None else dt, duration)
     params = as_parameters(params)
     if braces not in BRACES:
         raise ParameterError("braces", braces, f"one of {', '.join(BRACES)}")
@@ -148,8 +168,6 @@ def simulate_active(
         if child_kp is None and child_kd is None
         else ComputedTorqueController(internal, kp if child_kp is None else child_kp, child_kd)
     )
-    n = int(round(duration / dt))
-    qd, vd, ad = desired_grid(gait, idx, n, dt, nv)
     motor = np.zeros(nv, dtype=bool)
     for s, _side in enumerate(SIDES):
         for j, joint in enumerate(JOINTS):
@@ -161,10 +179,7 @@ def simulate_active(
     if actuator == "pid":
         bank = ActuatorBank(n_motor, act_model, pid or TorquePID.imc(act_model))
         rate = bank.fastest_rate()
-        if dt * rate > 2.5:
-            raise ParameterError(
-                "dt", dt, f"≤ {2.5 / rate:.3g} s for the actuator loop (fastest rate {rate:.3g}/s)"
-            )
+        dt = _step(dt, requested, 2.5 / rate, f"the actuator loop (fastest rate {rate:.3g}/s)")
 
     coupled = None
     if plant == "coupled":
@@ -176,11 +191,7 @@ def simulate_active(
             from .compliant import CompliantCoupledPlant
 
             coupled = CompliantCoupledPlant(params, compliance, offsets)
-            limit = coupled.max_stable_dt()
-            if dt > limit:
-                raise ParameterError(
-                    "dt", dt, f"≤ {limit:.3g} s for these brace stiffnesses (RK4 stability)"
-                )
+            dt = _step(dt, requested, coupled.max_stable_dt(), "these brace stiffnesses")
         model = coupled.model
         ex = np.empty(nv, dtype=int)
         ex[idx] = coupled.index
@@ -194,6 +205,8 @@ def simulate_active(
     if act_model.rotor_inertia:
         model.armature[ex[motor]] += act_model.reflected_inertia
     tau_full = np.zeros(model.nv)
+    n = int(round(duration / dt))
+    qd, vd, ad = desired_grid(gait, idx, n, dt, nv)
     for name, value in (
         ("transverse_stiffness", transverse_stiffness),
         ("transverse_damping", transverse_damping),

@@ -443,7 +443,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
     p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
     p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
-    p.add_argument("--dt", type=float, default=0.01, help="RK4 step [s]")
+    p.add_argument(
+        "--dt", type=float, default=None, help="RK4 step [s] (default 0.01, shorter if needed)"
+    )
     p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
     p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
     p.add_argument(

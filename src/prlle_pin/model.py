@@ -17,6 +17,11 @@ from .parameters import ModelParameters
 from .urdf import build_urdf, load_pinocchio, tree_prefix
 
 
+def _vec(x) -> np.ndarray:
+    """A float vector from any sequence (arrays pass through without a copy)."""
+    return np.asarray(x, dtype=float)
+
+
 def reduced_leg_model(full: pin.Model, side: str, tree: str = "lumped") -> pin.Model:
     """Lock every joint of ``full`` except the five of ``side``'s ``tree`` (at q = 0)."""
     prefix = tree_prefix(side, tree)
@@ -65,30 +70,48 @@ class LumpedLeg:
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """M(q) [kg·m²], symmetric, by CRBA."""
-        return pin.crba(self.model, self.data, q)
+        try:
+            return pin.crba(self.model, self.data, q)
+        except TypeError:  # a list or tuple: convert once
+            return pin.crba(self.model, self.data, _vec(q))
 
     def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """C(q, q̇) [N·m·s] with Ṁ − 2C skew-symmetric (Christoffel form)."""
-        return pin.computeCoriolisMatrix(self.model, self.data, q, v)
+        try:
+            return pin.computeCoriolisMatrix(self.model, self.data, q, v)
+        except TypeError:  # a list or tuple: convert once
+            return pin.computeCoriolisMatrix(self.model, self.data, _vec(q), _vec(v))
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """G(q) [N·m]."""
-        return pin.computeGeneralizedGravity(self.model, self.data, q)
+        try:
+            return pin.computeGeneralizedGravity(self.model, self.data, q)
+        except TypeError:  # a list or tuple: convert once
+            return pin.computeGeneralizedGravity(self.model, self.data, _vec(q))
 
     def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """C(q, q̇) q̇ + G(q) [N·m]."""
-        return pin.nonLinearEffects(self.model, self.data, q, v)
+        try:
+            return pin.nonLinearEffects(self.model, self.data, q, v)
+        except TypeError:  # a list or tuple: convert once
+            return pin.nonLinearEffects(self.model, self.data, _vec(q), _vec(v))
 
     def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """τ = M q̈ + C q̇ + G [N·m] by RNEA."""
-        return pin.rnea(self.model, self.data, q, v, a)
+        try:
+            return pin.rnea(self.model, self.data, q, v, a)
+        except TypeError:  # a list or tuple: convert once
+            return pin.rnea(self.model, self.data, _vec(q), _vec(v), _vec(a))
 
     def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = M⁻¹(τ − C q̇ − G) [rad/s²] by ABA."""
-        return pin.aba(self.model, self.data, q, v, tau)
+        try:
+            return pin.aba(self.model, self.data, q, v, tau)
+        except TypeError:  # a list or tuple: convert once
+            return pin.aba(self.model, self.data, _vec(q), _vec(v), _vec(tau))
 
     def foot_position(self, q: np.ndarray) -> np.ndarray:
         """The foot point (origin of D–H frame 5) in the leg's D–H base frame 0 [m]."""
-        pin.forwardKinematics(self.model, self.data, q)
+        pin.forwardKinematics(self.model, self.data, _vec(q))  # (a copy only for non-arrays)
         placement = pin.updateFramePlacement(self.model, self.data, self.foot_frame)
         return self._base_inv.act(placement.translation)
