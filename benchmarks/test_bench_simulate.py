@@ -35,16 +35,8 @@ def _desired_lumped_order(n, dt):
     return out
 
 
-def bare_loop(model, data, qd, vd, ad, n, dt):
-    """RK4 with one RNEA (controller) and one ABA (plant) per stage, nothing else."""
-    q = np.zeros(model.nq)
-    v = np.zeros(model.nv)
-    kp, kd = 25.0, 10.0
-
-    def f(q, v, j):
-        tau = pin.rnea(model, data, q, v, ad[j] + kd * (vd[j] - v) + kp * (qd[j] - q))
-        return pin.aba(model, data, q, v, tau)
-
+def bare_rk4(f, q, v, n, dt):
+    """n RK4 steps of q̈ = f(q, q̇, j) with nothing else (j: index on the half-step grid)."""
     for k in range(n):
         j = 2 * k
         a1 = f(q, v, j)
@@ -57,6 +49,19 @@ def bare_loop(model, data, qd, vd, ad, n, dt):
         q = q + dt / 6 * (v + 2 * v2 + 2 * v3 + v4)
         v = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
     return q
+
+
+def bare_loop(model, data, qd, vd, ad, n, dt):
+    """RK4 with one RNEA (controller) and one ABA (plant) per stage, nothing else."""
+    q = np.zeros(model.nq)
+    v = np.zeros(model.nv)
+    kp, kd = 25.0, 10.0
+
+    def f(q, v, j):
+        tau = pin.rnea(model, data, q, v, ad[j] + kd * (vd[j] - v) + kp * (qd[j] - q))
+        return pin.aba(model, data, q, v, tau)
+
+    return bare_rk4(f, q, v, n, dt)
 
 
 @pytest.mark.benchmark(group="passive-30s-lumped")
@@ -97,18 +102,7 @@ def bare_coupled_loop(plant, qd, vd, ad, n, dt):
         tau[ex] = pin.rnea(lumped, ldata, qe, ve, ad[j] + kd * (vd[j] - ve) + kp * (qd[j] - qe))
         return pin.constraintDynamics(m, data, q, v, tau, cms, cds, settings)
 
-    for k in range(n):
-        j = 2 * k
-        a1 = f(q, v, j)
-        q2, v2 = q + 0.5 * dt * v, v + 0.5 * dt * a1
-        a2 = f(q2, v2, j + 1)
-        q3, v3 = q + 0.5 * dt * v2, v + 0.5 * dt * a2
-        a3 = f(q3, v3, j + 1)
-        q4, v4 = q + dt * v3, v + dt * a3
-        a4 = f(q4, v4, j + 2)
-        q = q + dt / 6 * (v + 2 * v2 + 2 * v3 + v4)
-        v = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-    return q
+    return bare_rk4(f, q, v, n, dt)
 
 
 @pytest.mark.benchmark(group="passive-30s-coupled")

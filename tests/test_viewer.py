@@ -151,6 +151,17 @@ def _read_url(proc, deadline):
     raise AssertionError(f"the viewer printed no URL (exit {proc.poll()}, stdout {buf!r})")
 
 
+def _reap(proc, err):
+    """Kill the server if it still runs; return what it wrote to stderr (file ``err``)."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    err.seek(0)
+    text = err.read().decode()
+    err.close()
+    return text
+
+
 def _stop(proc, timeout=20.0):
     """Ctrl-C the server; return its exit status."""
     if proc.poll() is None:
@@ -386,12 +397,7 @@ def test_command_serves_on_a_free_port_and_stops_cleanly_on_ctrl_c(tmp_path):
             assert page.status == 200
         assert _stop(proc) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        err.seek(0)
-        stderr = err.read().decode()
-        err.close()
+        stderr = _reap(proc, err)
     assert "Traceback" not in stderr
     assert "Ctrl-C" in stderr
     with socket.socket() as again:  # no listener is left (SO_REUSEADDR, as a new server)
@@ -552,12 +558,7 @@ def test_headless_chromium_shows_the_model_and_plays_the_run(params, coupled_dir
         assert _stop(proc) == 0
     finally:
         driver.quit()
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        err.seek(0)
-        stderr = err.read().decode()
-        err.close()
+        stderr = _reap(proc, err)
     assert "Traceback" not in stderr, stderr
 
 

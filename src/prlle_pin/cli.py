@@ -373,6 +373,17 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return run_view(args, _source(args))
 
 
+def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_help: str) -> None:
+    """The options every ``simulate`` scenario shares: time, gains and output."""
+    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--dt", type=float, default=dt_default, help=dt_help)
+    p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
+    p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--out", required=True, help="output directory")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``prlle`` argument parser."""
     parser = _Parser(prog="prlle", description=__doc__)
@@ -413,13 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--disturbance", action="store_true", help="white noise on the right leg, 15-20 s"
     )
     p.add_argument("--seed", type=int, default=23341, help="seed of the disturbance")
-    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
-    p.add_argument("--dt", type=float, default=0.01, help="RK4 step [s]")
-    p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
-    p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
-    p.add_argument("--format", choices=("csv", "parquet"), default="csv")
-    p.add_argument("--no-plots", action="store_true")
-    p.add_argument("--out", required=True, help="output directory")
+    _add_run_options(p, dt_default=0.01, dt_help="RK4 step [s]")
     p.set_defaults(func=_cmd_simulate)
 
     p = scenarios.add_parser(
@@ -442,18 +447,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rotational-stiffness", type=float, default=50.0, help="[N·m/rad]")
     p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
     p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
-    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
-    p.add_argument(
-        "--dt", type=float, default=None, help="RK4 step [s] (default 0.01, shorter if needed)"
-    )
-    p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
-    p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
+    _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
     p.add_argument(
         "--settle", type=float, default=10.0, help="metrics use t ≥ settle [s] (after start-up)"
     )
-    p.add_argument("--format", choices=("csv", "parquet"), default="csv")
-    p.add_argument("--no-plots", action="store_true")
-    p.add_argument("--out", required=True, help="output directory")
     p.set_defaults(func=_cmd_simulate_active)
 
     p = sub.add_parser(

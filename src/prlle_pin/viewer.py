@@ -825,21 +825,10 @@ def run_view(args: argparse.Namespace, params: ModelParameters) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m prlle_pin.viewer``: the same options as ``prlle view``."""
-    from .cli import _add_source, _Parser, _source
+    """``python -m prlle_pin.viewer``: the same as ``prlle view``."""
+    from .cli import main as cli_main
 
-    parser = _Parser(prog="prlle view", description=__doc__)
-    _add_source(parser)
-    add_view_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run_view(args, _source(args))
-    except PrlleError as exc:
-        print(f"prlle view: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f"prlle view: error: {exc}", file=sys.stderr)
-        return 1
+    return cli_main(["view", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":
