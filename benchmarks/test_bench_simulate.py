@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from prlle_pin import parameter_set
+from prlle_pin import build_urdf, parameter_set
 from prlle_pin.gait import GaitTrajectory
 from prlle_pin.simulate import LumpedPlant, simulate_passive
 
@@ -158,3 +158,40 @@ def test_active_compliant_pid_misaligned_run(benchmark):
         rounds=2,
         iterations=1,
     )
+
+
+def mujoco_loop(mj, md, qd, vd, ad, n, dt):
+    """The same RK4 passive run on MuJoCo: mj_inverse for the controller, mj_forward per stage."""
+    import mujoco
+
+    kp, kd = 25.0, 10.0
+
+    def f(q, v, j):
+        md.qpos[:], md.qvel[:] = q, v
+        md.qacc[:] = ad[j] + kd * (vd[j] - v) + kp * (qd[j] - q)
+        mujoco.mj_inverse(mj, md)
+        md.qfrc_applied[:] = md.qfrc_inverse
+        mujoco.mj_forward(mj, md)
+        return md.qacc.copy()
+
+    return bare_rk4(f, np.zeros(mj.nq), np.zeros(mj.nv), n, dt)
+
+
+@pytest.mark.benchmark(group="passive-30s-lumped")
+def test_mujoco_peer_loop(benchmark):
+    import mujoco
+
+    from prlle_pin.urdf import mujoco_xml
+
+    mj = mujoco.MjModel.from_xml_string(mujoco_xml(build_urdf(PARAMS, "lumped")))
+    md = mujoco.MjData(mj)
+    n, dt = 3000, 0.01
+    # MuJoCo orders the joints as the URDF lists them: right leg first
+    grid = np.arange(2 * n + 1) * dt / 2
+    gait = GaitTrajectory.paper()
+    parts = [gait.desired(grid, side) for side in ("right", "left")]
+    qd, vd, ad = (np.hstack([p[i] for p in parts]) for i in range(3))
+    q = benchmark(mujoco_loop, mj, md, qd, vd, ad, n, dt)
+    reference = simulate_passive(PARAMS, duration=30.0)
+    final = np.concatenate([reference.joints(s, "q")[-1] for s in ("right", "left")])
+    np.testing.assert_allclose(q, final, atol=1e-6)

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from prlle_pin import KINDS, build_urdf
-from prlle_pin.urdf import load_yourdfpy, mujoco_xml, validate_urdf, write_atomic
+from prlle_pin.urdf import load_pinocchio, load_yourdfpy, mujoco_xml, validate_urdf, write_atomic
 
 from .conftest import ALL_SETS, params_for
 
@@ -129,3 +129,24 @@ def test_unknown_kind_lists_the_kinds():
 
     with pytest.raises(ParameterError, match="exoskeleton, child, coupled, lumped"):
         build_urdf(params_for("paper"), "full")
+
+
+@pytest.mark.parametrize("name", ["plle-sim", "boy10", "girl8"])
+def test_mujoco_forward_dynamics_matches_pinocchio_aba(urdfs, name):
+    """MuJoCo's mj_forward on the same lumped URDF gives Pinocchio's ABA accelerations (1e-6 relative)."""
+    urdf = urdfs[(name, "lumped")]
+    mj = mujoco.MjModel.from_xml_string(mujoco_xml(urdf))
+    md = mujoco.MjData(mj)
+    model = load_pinocchio(urdf)
+    model.gravity.linear = np.array([0.0, 0.0, -params_for(name).gravity])
+    data = model.createData()
+    order = [model.idx_vs[model.getJointId(mj.joint(i).name)] for i in range(mj.njnt)]
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, v, tau = rng.uniform(-1, 1, 10), rng.uniform(-1, 1, 10), rng.normal(0, 3, 10)
+        md.qpos[:], md.qvel[:], md.qfrc_applied[:] = q, v, tau
+        mujoco.mj_forward(mj, md)
+        qp, vp, tp = np.zeros(10), np.zeros(10), np.zeros(10)
+        qp[order], vp[order], tp[order] = q, v, tau
+        a = pin.aba(model, data, qp, vp, tp)[order]
+        np.testing.assert_allclose(md.qacc, a, atol=1e-6 * np.abs(a).max())
