@@ -120,3 +120,44 @@ def test_query_backends_agree_and_tau_is_inverse_dynamics(capsys):
         np.testing.assert_allclose(out["pinocchio"][key], out["dh"][key], rtol=1e-10, atol=1e-12)
     M, bias = np.array(out["dh"]["M"]), np.array(out["dh"]["bias"])
     np.testing.assert_allclose(out["pinocchio"]["tau"], M @ [1, 0, 1, 1, 0] + bias, atol=1e-10)
+
+
+def test_simulate_with_a_gait_csv_follows_that_gait(tmp_path):
+    """`--gait FILE --gait-units deg` drives the run with the file's gait (resampled, both legs)."""
+    import numpy as np
+
+    from prlle_pin.gait import GaitTrajectory
+    from prlle_pin.result import SimulationResult
+
+    paper = GaitTrajectory.paper()
+    t = np.linspace(0.0, 10.0, 101)
+    q, _, _ = paper.desired(t, "left")
+    path = tmp_path / "gait.csv"
+    rows = ["t,hip_frontal,hip_transverse,hip_sagittal,knee,ankle"]
+    rows += [
+        ",".join(f"{x:.10g}" for x in (ti, *np.degrees(qi))) for ti, qi in zip(t, q, strict=True)
+    ]
+    path.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "run"
+    code = main(
+        ["simulate", "passive", "--params", "plle-sim", "--gait", str(path), "--gait-units",
+         "deg", "--duration", "4", "--no-plots", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0
+    run = SimulationResult.load(out)
+    for side in ("right", "left"):
+        expected, _, _ = paper.desired(run.t, side)
+        np.testing.assert_allclose(run.joints(side, "q_desired"), expected, atol=2e-3)
+
+
+def test_simulate_with_a_malformed_gait_csv_is_one_line_exit_2(tmp_path, capsys):
+    """A gait CSV without the knee column exits 2 with one line naming the missing column."""
+    path = tmp_path / "bad.csv"
+    path.write_text(
+        "t,hip_frontal,hip_sagittal,ankle\n" + "\n".join(f"{i},0,0,0" for i in range(10))
+    )
+    code = main(
+        ["simulate", "active", "--assist", "0.3", "--gait", str(path), "--out", str(tmp_path / "x")]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "knee" in err[0]

@@ -214,6 +214,18 @@ def _cmd_query(args: argparse.Namespace) -> int:
     return 0
 
 
+def _gait(args: argparse.Namespace):
+    """The gait the options ask for."""
+    from .gait import GaitTrajectory
+
+    if args.gait is None:
+        kwargs = {} if args.cycle is None else {"cycle_duration": args.cycle}
+        return GaitTrajectory.paper(butterworth=args.butterworth, **kwargs)
+    return GaitTrajectory.from_csv(
+        args.gait, units=args.gait_units, cycle_duration=args.cycle, butterworth=args.butterworth
+    )
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .metrics import passive_metrics
     from .plots import figure6
@@ -223,6 +235,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     disturbance = Disturbance(seed=args.seed) if args.disturbance else None
     result = simulate_passive(
         params,
+        gait=_gait(args),
         plant=args.plant,
         duration=args.duration,
         dt=args.dt,
@@ -287,11 +300,13 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     )
     actuator_model = ActuatorModel(time_constant=args.time_constant)
     params = _source(args)
+    gait = _gait(args)
     results = []
     for level in levels:
         result = simulate_active(
             params,
             level,
+            gait=gait,
             plant=args.plant,
             braces=args.braces,
             actuator=args.actuator,
@@ -374,7 +389,15 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_help: str) -> None:
-    """The options every ``simulate`` scenario shares: time, gains and output."""
+    """The options every ``simulate`` scenario shares: gait, time, gains and output."""
+    p.add_argument(
+        "--gait", default=None, help="a CSV of joint angles over one cycle (default: the paper's)"
+    )
+    p.add_argument("--gait-units", choices=("auto", "deg", "rad"), default="auto")
+    p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
+    p.add_argument(
+        "--butterworth", action="store_true", help="the paper's zero-lag 1.5 Hz low-pass"
+    )
     p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
     p.add_argument("--dt", type=float, default=dt_default, help=dt_help)
     p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
