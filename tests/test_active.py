@@ -114,6 +114,7 @@ def test_power_is_torque_times_speed_of_the_logged_series(ideal_runs, tmp_path):
             tau = back.series[f"{side}.{j}.tau_exo"][keep]
             v = back.series[f"{side}.{j}.v"][keep]
             assert power[side][j] == pytest.approx(np.max(np.abs(tau * v)), rel=1e-12)
+            np.testing.assert_array_equal(back.series[f"{side}.{j}.power"][keep], tau * v)
             assert power[side][j] > 0.0
 
 

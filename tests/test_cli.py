@@ -161,3 +161,48 @@ def test_simulate_with_a_malformed_gait_csv_is_one_line_exit_2(tmp_path, capsys)
     )
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "knee" in err[0]
+
+
+def test_sweep_writes_one_row_per_child_and_level(tmp_path, capsys):
+    """`prlle sweep` over a preset and a CSV of children writes summary.csv (one row per run) and a plot."""
+    import csv
+
+    children = tmp_path / "children.csv"
+    children.write_text("name,age,sex,height,mass\nana,9,female,1.30,27.0\n")
+    out = tmp_path / "sweep"
+    code = main(
+        ["sweep", "--subjects", "girl8", "--children", str(children), "--assist", "0,0.5",
+         "--plant", "lumped", "--duration", "6", "--settle", "2", "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0
+    rows = list(csv.DictReader((out / "summary.csv").open()))
+    assert [(r["child"], r["assist"]) for r in rows] == [
+        ("girl8", "0.0"), ("girl8", "0.5"), ("ana", "0.0"), ("ana", "0.5"),
+    ]  # fmt: skip
+    half = [r for r in rows if r["assist"] == "0.5"]
+    for r in half:
+        assert float(r["child_torque_max_reduction_pct.knee"]) == pytest.approx(50.0, abs=0.5)
+        assert float(r["peak_power_w.knee"]) > 0.0
+    assert rows[2]["height"] == "1.3" and rows[2]["sex"] == "female"
+    assert (out / "summary.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("csv_text", "needle"),
+    [
+        ("name,age,sex,height\nana,9,female,1.30\n", "mass"),
+        ("name,age,sex,height,mass\nana,9,girl,1.30,27\n", "sex"),
+        ("name,age,sex,height,mass\nana,nine,female,1.30,27\n", "line 2"),
+        ("name,age,sex,height,mass\ntall,12,male,1.70,50\n", "1.15–1.48"),
+    ],
+)
+def test_sweep_rejects_bad_children_before_running(tmp_path, capsys, csv_text, needle):
+    """A children CSV with a missing column, a bad cell or a child the device cannot fit exits 2 naming it."""
+    children = tmp_path / "children.csv"
+    children.write_text(csv_text)
+    code = main(
+        ["sweep", "--subjects", "", "--children", str(children), "--out", str(tmp_path / "o")]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and needle in err[0]
+    assert not (tmp_path / "o").exists()

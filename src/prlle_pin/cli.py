@@ -361,6 +361,71 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .metrics import level_key
+    from .misalignment import parse_misalignment
+    from .summary import plot_summary, read_children, summary_rows, write_summary
+    from .sweep import RunSpec, run_specs
+
+    levels = _assist_levels(args.assist)
+    sources: list = [s.strip() for s in args.subjects.split(",") if s.strip()]
+    valid = (*PUBLISHED_SETS, *PRESETS)
+    for name in sources:
+        if name not in valid:
+            raise ParameterError("subjects", name, f"names from {', '.join(valid)}")
+    if args.children:
+        sources += read_children(args.children)
+    if not sources:
+        raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
+    labels = [s if isinstance(s, str) else s.name for s in sources]
+    if len(set(labels)) != len(labels):
+        raise ParameterError("children", labels, "unique names")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for source in sources:  # a child the device cannot fit fails here, before any run
+            parameter_set(source)
+    kwargs = {
+        "plant": args.plant,
+        "braces": args.braces,
+        "actuator": args.actuator,
+        "misalignment": parse_misalignment(args.misalignment),
+        "duration": args.duration,
+    }
+    specs = [
+        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs})
+        for label, source in zip(labels, sources, strict=True)
+        for c in levels
+    ]
+    out = Path(args.out)
+
+    def save(spec, result, _seconds):
+        if args.save_runs:
+            result.save(out / "runs" / spec.name)
+
+    outcomes = run_specs(
+        specs,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=sys.stderr.isatty(),
+        on_result=save,
+    )
+    runs = {
+        label: [outcomes[i * len(levels) + k][0] for k in range(len(levels))]
+        for i, label in enumerate(labels)
+    }
+    rows = summary_rows(runs, args.settle)
+    write_summary(rows, out / "summary.csv")
+    if not args.no_plots:
+        plot_summary(rows, out / "summary.png")
+    for row in rows:
+        print(
+            f"{row['child']:>12} C={row['assist']:<4g} knee power {row['peak_power_w.knee']:6.2f} W"
+            f"  child knee torque -{row['child_torque_max_reduction_pct.knee']:5.1f} %"
+        )
+    print(f"wrote {out / 'summary.csv'} ({len(rows)} rows)")
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import Settings, reproduce
 
@@ -475,6 +540,29 @@ def build_parser() -> argparse.ArgumentParser:
         "--settle", type=float, default=10.0, help="metrics use t ≥ settle [s] (after start-up)"
     )
     p.set_defaults(func=_cmd_simulate_active)
+
+    p = sub.add_parser(
+        "sweep", help="active runs for many children and assist levels; summary.csv and a plot"
+    )
+    p.add_argument(
+        "--subjects",
+        default="girl8,boy10,boy12",
+        help="sets or presets (default girl8,boy10,boy12)",
+    )
+    p.add_argument("--children", help="a CSV of children: name,age,sex,height [m],mass [kg]")
+    p.add_argument("--assist", default="0,0.3,0.6", help="assist fractions (default 0,0.3,0.6)")
+    p.add_argument("--plant", default="coupled", help="coupled (default) or lumped")
+    p.add_argument("--braces", default="rigid", help="rigid (6D welds) or compliant")
+    p.add_argument("--actuator", default="ideal", help="ideal (τ_exo = τ_ref) or pid")
+    p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
+    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--settle", type=float, default=10.0, help="metrics use t ≥ settle [s]")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
+    p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--out", required=True, help="output directory")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser(
         "reproduce", help="rerun the paper's experiments; write report.md/.html and every run"

@@ -87,7 +87,7 @@ def peak_actuator_power(result: SimulationResult, start: float = 0.0) -> dict:
     driven = ACTUATED_JOINTS if result.metadata.get("scenario") == "active" else JOINTS
     out = {}
     for side in SIDES:
-        power = result.joints(side, "tau_exo")[keep] * result.joints(side, "v")[keep]
+        power = result.joints(side, "tau_exo")[keep] * result.joints(side, "v")[keep]  # [W]
         peak = _per_joint(np.max(np.abs(power), axis=0))
         out[side] = {j: peak[j] for j in driven}
     return out

@@ -26,6 +26,7 @@ JOINT_QUANTITIES = (
     "tau_exo",
     "tau_child",
     "tau_ref",
+    "power",
 )
 CHILD_QUANTITIES = ("q_child", "v_child")
 BRACE_NAMES = ("thigh", "shank", "foot")

@@ -310,6 +310,7 @@ def assemble_result(
             arrays[key + "tau_exo"] = log.tau_exo[:, c]
             arrays[key + "tau_child"] = log.tau_child[:, c]
             arrays[key + "tau_ref"] = log.tau_ref[:, c]
+            arrays[key + "power"] = log.tau_exo[:, c] * log.v[:, c]
             if coupled:
                 arrays[key + "q_child"] = log.q_child[:, c]
                 arrays[key + "v_child"] = log.v_child[:, c]
