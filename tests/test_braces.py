@@ -74,3 +74,46 @@ def test_static_braces_carry_the_passive_childs_weight():
     g_child = gravity[plant.child_index]
     assert np.abs(g_child).max() > 1.0
     np.testing.assert_allclose(on_child[plant.child_index], g_child, atol=1e-8)
+
+
+@pytest.mark.parametrize("misalignment", [None, "knee=0.02,hip_frontal=0.01"])
+def test_undamped_compliant_braces_conserve_energy(misalignment):
+    """With no torque, gravity or damping, kinetic + brace spring energy stays constant (RK4, 0.2 s)."""
+    from prlle_pin.compliant import BraceCompliance, CompliantCoupledPlant
+
+    plant = CompliantCoupledPlant(
+        params_for("boy10"), BraceCompliance(5e3, 50.0, 0.0, 0.0), misalignment=misalignment
+    )
+    m = plant.model
+    m.gravity.linear[:] = 0.0
+    data = m.createData()
+    k = plant.compliance.stiffness
+    rng = np.random.default_rng(2)
+    q, _ = _random_closed_state(plant, rng)
+    v = rng.uniform(-0.5, 0.5, m.nv)  # child and device move apart: the springs work
+
+    def energy(q, v):
+        mass = pin.crba(m, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        pin.framesForwardKinematics(m, data, q)
+        spring = 0.0
+        for c, e in plant._frames:
+            xi = pin.log6(data.oMf[c].actInv(data.oMf[e])).vector
+            spring += 0.5 * xi @ (k * xi)
+        return 0.5 * v @ mass @ v + spring, spring
+
+    e0, _ = energy(q, v)
+    tau = np.zeros(m.nv)
+    h, worst, stored = 5e-4, 0.0, 0.0
+    for _ in range(400):
+        a1 = plant.acceleration(q, v, tau)
+        a2 = plant.acceleration(q + 0.5 * h * v, v + 0.5 * h * a1, tau)
+        a3 = plant.acceleration(q + 0.5 * h * (v + 0.5 * h * a1), v + 0.5 * h * a2, tau)
+        a4 = plant.acceleration(q + h * (v + 0.5 * h * a2), v + h * a3, tau)
+        v2, v3, v4 = v + 0.5 * h * a1, v + 0.5 * h * a2, v + h * a3
+        q = q + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
+        v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        e, spring = energy(q, v)
+        worst, stored = max(worst, abs(e - e0) / e0), max(stored, spring / e0)
+    assert stored > 0.05  # energy really went through the braces
+    assert worst < 1e-6  # RK4 error; the first-order spring law (K·log6 alone) drifts 8e-4

@@ -1,9 +1,11 @@
 """Compliant braces: a 6D spring–damper between each child segment and its exoskeleton brace.
 
-The brace wrench on the child, in the child's brace frame C, is ``w = K ξ + D ν`` with ξ the 6D
-pose error ``log(ᶜM_e)`` of the exoskeleton's brace frame E seen from C (linear, then angular)
-and ν their relative spatial velocity; the exoskeleton feels ``−w``. Both are applied as external
-forces in ABA, so misaligned joints strain the braces instead of locking them.
+Each brace stores the energy ``U = ½ ξᵀ K ξ`` of the 6D pose error ``ξ = log(ᶜM_e)`` of the
+exoskeleton's brace frame E seen from the child's brace frame C (linear, then angular; K
+diagonal), and dissipates ``D ν`` for their relative twist ν. The exoskeleton's brace feels
+``−w_e`` with ``w_e = J_log6(ᶜM_e)ᵀ K ξ + D ν`` (in E), the child's segment the same interaction
+seen from C; both are external forces in ABA, so misaligned joints strain the braces instead of
+locking them, and with D = 0 the energy of the coupled system is conserved (a test).
 
 Default values (per brace, diagonal; parameters, not measurements of this device): translational
 stiffness 5 kN/m and damping 50 N·s/m, rotational stiffness 50 N·m/rad and damping 0.5 N·m·s/rad.
@@ -127,15 +129,18 @@ class CompliantCoupledPlant:
             o_c = pin.updateFramePlacement(m, d, c)
             o_e = pin.updateFramePlacement(m, d, e)
             c_e = o_c.actInv(o_e)
-            v_c = pin.getFrameVelocity(m, d, c, pin.LOCAL).vector
-            v_e = c_e.act(pin.getFrameVelocity(m, d, e, pin.LOCAL)).vector
-            w = self._k * pin.log6(c_e).vector + self._d * (v_e - v_c)
-            self._wrenches[k // 3, k % 3] = w
-            wc = pin.Force(w)
+            # relative twist of E with respect to C, in E's frame: d log(ᶜM_e)/dt = J_log6 ν
+            v_c = pin.getFrameVelocity(m, d, c, pin.LOCAL)
+            nu = pin.getFrameVelocity(m, d, e, pin.LOCAL).vector - c_e.actInv(v_c).vector
+            xi = pin.log6(c_e).vector
+            # −∂U/∂(pose of E) for U = ½ ξᵀKξ, plus the damper: the wrench on E is −w_e
+            w_e = pin.Force(pin.Jlog6(c_e).T @ (self._k * xi) + self._d * nu)
+            w_c = c_e.act(w_e)  # the same interaction seen from C: the wrench on the child
+            self._wrenches[k // 3, k % 3] = w_c.vector
             jc, je = self._joint_of[k]
             pc, pe = self._placement[k]
-            self._fext[jc] += pc.act(wc)
-            self._fext[je] -= pe.act(c_e.actInv(wc))
+            self._fext[jc] += pc.act(w_c)
+            self._fext[je] -= pe.act(w_e)
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ [rad/s²] by ABA with the brace wrenches as external forces, for torques τ [N·m]."""
