@@ -105,7 +105,7 @@ def bare_coupled_loop(plant, qd, vd, ad, n, dt):
     return bare_rk4(f, q, v, n, dt)
 
 
-@pytest.mark.benchmark(group="passive-30s-coupled")
+@pytest.mark.benchmark(group="coupled-30s")
 def test_bare_constraint_dynamics_loop(benchmark):
     from prlle_pin.braces import CoupledPlant
 
@@ -115,7 +115,7 @@ def test_bare_constraint_dynamics_loop(benchmark):
     benchmark.pedantic(bare_coupled_loop, (plant, qd, vd, ad, n, dt), rounds=3, iterations=1)
 
 
-@pytest.mark.benchmark(group="passive-30s-coupled")
+@pytest.mark.benchmark(group="coupled-30s")
 def test_prlle_coupled_run(benchmark):
     result = benchmark.pedantic(
         simulate_passive, (PARAMS,), {"plant": "coupled", "duration": 30.0}, rounds=3, iterations=1
@@ -130,24 +130,14 @@ def test_prlle_coupled_run(benchmark):
     )
 
 
-@pytest.mark.benchmark(group="active-30s")
-def test_bare_constraint_dynamics_loop_active_baseline(benchmark):
-    from prlle_pin.braces import CoupledPlant
-
-    plant = CoupledPlant(PARAMS)
-    n, dt = 3000, 0.01
-    qd, vd, ad = _desired_lumped_order(n, dt)
-    benchmark.pedantic(bare_coupled_loop, (plant, qd, vd, ad, n, dt), rounds=2, iterations=1)
-
-
-@pytest.mark.benchmark(group="active-30s")
+@pytest.mark.benchmark(group="coupled-30s")
 def test_active_rigid_ideal_run(benchmark):
     from prlle_pin.active import simulate_active
 
     benchmark.pedantic(simulate_active, (PARAMS, 0.3), {"duration": 30.0}, rounds=2, iterations=1)
 
 
-@pytest.mark.benchmark(group="active-30s")
+@pytest.mark.benchmark(group="coupled-30s")
 def test_active_compliant_pid_misaligned_run(benchmark):
     from prlle_pin.active import simulate_active
 

@@ -173,6 +173,7 @@ def simulate_active(
         for j, joint in enumerate(JOINTS):
             motor[idx[5 * s + j]] = joint in ACTUATED
     n_motor = int(motor.sum())
+    idle = ~motor
 
     act_model = actuator_model or ActuatorModel()
     bank = None
@@ -217,7 +218,7 @@ def simulate_active(
     def f(q, v, s, j):
         qe, ve = q[ex], v[ex]
         tau_ref = assist * device_ctc(qe, ve, qd[j], vd[j], ad[j])
-        tau_ref[~motor] = 0.0
+        tau_ref[idle] = 0.0
         tau_exo = -transverse_stiffness * qe - transverse_damping * ve
         tau_exo[motor] = 0.0
         if bank is None:
