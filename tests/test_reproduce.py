@@ -127,3 +127,16 @@ def test_sweep_rejects_duplicate_names_and_unknown_scenarios():
         run_specs([SPECS[0], SPECS[0]])
     with pytest.raises(ParameterError, match="scenario"):
         RunSpec("x", "sprint", "boy10")
+
+
+def test_an_error_in_a_worker_process_arrives_as_itself():
+    """A child the device cannot fit, run in a process pool, raises DeviceFitError with its fields."""
+    from prlle_pin.anthropometry import Subject
+    from prlle_pin.errors import DeviceFitError
+
+    tall = Subject(12, "male", 1.70, 50.0, name="tall")
+    specs = [SPECS[0], RunSpec("tall", "active", tall, {"assist": 0.3, "duration": 1.0})]
+    with pytest.raises(DeviceFitError) as info:
+        run_specs(specs, workers=2)
+    assert info.value.field == "height" and info.value.high == 1.48
+    assert "1.15–1.48 m" in str(info.value)

@@ -4,7 +4,22 @@ from __future__ import annotations
 
 
 class PrlleError(Exception):
-    """Base class of every error raised by prlle-pin."""
+    """Base class of every error raised by prlle-pin.
+
+    Picklable whatever a subclass's constructor takes, so an error raised in a worker process
+    (a process pool, Dask) reaches the caller as itself, message and fields intact.
+    """
+
+    def __reduce__(self):
+        return _rebuild, (type(self), self.args, self.__dict__.copy())
+
+
+def _rebuild(cls: type, args: tuple, state: dict) -> PrlleError:
+    """Recreate a pickled error without calling its constructor."""
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
 
 
 class ParameterError(PrlleError, ValueError):

@@ -227,22 +227,18 @@ def table_assist(outcome: Outcome, settings: Settings, which: str) -> Table:
     paper_name = {"rms": "paper_table6", "max": "paper_table7", "power": "paper_table8"}[which]
     paper = {float(r["assist"]): _row(r) for r in _paper(paper_name)}
     table = Table(["assist", "source", *JOINT_LABELS], digits=4 if which == "rms" else 2)
+    names = ("plle-sim", NOMINAL, VARIANT)
+    key = "child_torque_rms_reduction_nm" if which == "rms" else "child_torque_max_reduction_pct"
+    comparisons = {n: assist_comparison(_levels(outcome, n), settings.settle) for n in names}
     for level in LEVELS[1:]:
         p = paper[level]
         table.rows.append([f"{100 * level:.0f} %", "paper", *p])
-        for name in ("plle-sim", NOMINAL, VARIANT):
-            runs = _levels(outcome, name)
-            run = runs[LEVELS.index(level)]
+        for name in names:
             if which == "power":
+                run = _levels(outcome, name)[LEVELS.index(level)]
                 ours = _row(peak_actuator_power(run, settings.settle)["right"])
             else:
-                comparison = assist_comparison(runs, settings.settle)
-                key = (
-                    "child_torque_rms_reduction_nm"
-                    if which == "rms"
-                    else ("child_torque_max_reduction_pct")
-                )
-                ours = _row(comparison[key][level_key(level)]["right"])
+                ours = _row(comparisons[name][key][level_key(level)]["right"])
             table.rows.append(["", f"ours, {name}", *ours])
             if name == "plle-sim":
                 table.rows.append(["", "difference (plle-sim) [%]", *_pct(ours, p)])
@@ -378,13 +374,13 @@ def errata(outcome: Outcome, settings: Settings) -> list[str]:
     from .device import Device
     from .dh import DHChain, foot_position_closed_form
     from .model import LumpedLeg
-    from .parameters import InertiaRepairWarning, parameter_set
+    from .parameters import parameter_set
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the repairs are read from the sets' notes below
         paper_set = parameter_set("paper")
         plle = parameter_set("plle-sim")
-    repairs = [str(w.message) for w in caught if issubclass(w.category, InertiaRepairWarning)]
+    repairs = [n for n in (*paper_set.notes, *plle.notes) if "lumped link 1:" in n]
     right_paper, right_plle = paper_set.leg("right"), plle.leg("right")
     products = []
     for a, b in zip(right_paper.lumped[1:], right_plle.lumped[1:], strict=True):
