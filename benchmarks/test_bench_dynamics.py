@@ -14,9 +14,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from prlle_pin import LumpedLeg, parameter_set
-from prlle_pin.dh import DHChain
-from prlle_pin.parameters import InertiaRepairWarning
+from prlle_pin import InertiaRepairWarning, LumpedLeg, parameter_set
+from prlle_pin.model.dh import DHChain
 
 IMPLEMENTATIONS = ("raw-pinocchio", "LumpedLeg", "DHChain")
 QUANTITIES = ("M", "C", "G", "bias", "ABA", "RNEA")

@@ -11,8 +11,8 @@ import pinocchio as pin
 import pytest
 
 from prlle_pin import build_urdf, parameter_set
-from prlle_pin.gait import GaitTrajectory
-from prlle_pin.simulate import LumpedPlant, simulate_passive
+from prlle_pin.sim.gait import GaitTrajectory
+from prlle_pin.sim.passive import LumpedPlant, simulate_passive
 
 PAPER_RUN_S = 720.0
 
@@ -107,7 +107,7 @@ def bare_coupled_loop(plant, qd, vd, ad, n, dt):
 
 @pytest.mark.benchmark(group="coupled-30s")
 def test_bare_constraint_dynamics_loop(benchmark):
-    from prlle_pin.braces import CoupledPlant
+    from prlle_pin.sim.braces import CoupledPlant
 
     plant = CoupledPlant(PARAMS)
     n, dt = 3000, 0.01
@@ -132,14 +132,14 @@ def test_prlle_coupled_run(benchmark):
 
 @pytest.mark.benchmark(group="coupled-30s")
 def test_active_rigid_ideal_run(benchmark):
-    from prlle_pin.active import simulate_active
+    from prlle_pin.sim.active import simulate_active
 
     benchmark.pedantic(simulate_active, (PARAMS, 0.3), {"duration": 30.0}, rounds=2, iterations=1)
 
 
 @pytest.mark.benchmark(group="coupled-30s")
 def test_active_compliant_pid_misaligned_run(benchmark):
-    from prlle_pin.active import simulate_active
+    from prlle_pin.sim.active import simulate_active
 
     benchmark.pedantic(
         simulate_active,
@@ -171,7 +171,7 @@ def mujoco_loop(mj, md, qd, vd, ad, n, dt):
 def test_mujoco_peer_loop(benchmark):
     import mujoco
 
-    from prlle_pin.urdf import mujoco_xml
+    from prlle_pin.model.urdf import mujoco_xml
 
     mj = mujoco.MjModel.from_xml_string(mujoco_xml(build_urdf(PARAMS, "lumped")))
     md = mujoco.MjData(mj)

@@ -7,18 +7,18 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from prlle_pin.active import ACTUATED, simulate_active
-from prlle_pin.actuator import ActuatorModel, TorquePID, step_metrics, step_response
-from prlle_pin.braces import CoupledPlant
-from prlle_pin.cli import main
-from prlle_pin.compliant import BraceCompliance, CompliantCoupledPlant
-from prlle_pin.device import JOINTS, SIDES
+from prlle_pin.app.cli import main
 from prlle_pin.errors import ParameterError
-from prlle_pin.metrics import active_metrics, assist_comparison, peak_actuator_power
-from prlle_pin.misalignment import parse_misalignment
-from prlle_pin.result import BRACE_NAMES, SimulationResult
-from prlle_pin.simulate import simulate_passive
-from prlle_pin.urdf import tree_prefix
+from prlle_pin.model.urdf import tree_prefix
+from prlle_pin.naming import BRACE_NAMES, JOINTS, SIDES
+from prlle_pin.results.metrics import active_metrics, assist_comparison, peak_actuator_power
+from prlle_pin.sim.active import ACTUATED, simulate_active
+from prlle_pin.sim.actuator import ActuatorModel, TorquePID, step_metrics, step_response
+from prlle_pin.sim.braces import CoupledPlant
+from prlle_pin.sim.compliant import BraceCompliance, CompliantCoupledPlant
+from prlle_pin.sim.misalignment import parse_misalignment
+from prlle_pin.sim.passive import simulate_passive
+from prlle_pin.sim.result import SimulationResult
 
 from .conftest import params_for
 
@@ -42,8 +42,8 @@ def test_ideal_child_torque_reduction_equals_assist(ideal_runs, assist):
         base = ideal_runs[0.0].joints(side, "tau_child")[ideal_runs[0.0].t >= SETTLE]
         rms0 = np.sqrt(np.mean(base**2, axis=0))
         for j in ACTUATED:
-            pct = comparison["child_torque_max_reduction_pct"][key][side][j]
-            rms = comparison["child_torque_rms_reduction_nm"][key][side][j]
+            pct = comparison.child_torque_max_reduction_pct[key][side][j]
+            rms = comparison.child_torque_rms_reduction_nm[key][side][j]
             assert abs(pct - 100 * assist) < 1.0
             assert abs(rms / rms0[JOINTS.index(j)] - assist) < 0.01
 
@@ -203,7 +203,7 @@ def test_misaligned_knee_changes_the_childs_share():
             simulate_active(params, c, braces="compliant", misalignment=mis, duration=13.0)
             for c in (0.0, 0.3)
         ]
-        shares[mis] = assist_comparison(runs, settle)["child_torque_max_reduction_pct"]["0.3"]
+        shares[mis] = assist_comparison(runs, settle).max_reduction(0.3)
     assert abs(shares[None]["right"]["knee"] - 30.0) < 0.5
     assert shares["knee=0.02"]["right"]["knee"] < 28.0
 
@@ -293,5 +293,5 @@ def test_cli_bad_assist_is_one_line_exit_2(capsys):
 def test_active_metrics_report_the_window_and_child_tracking(ideal_runs):
     """active_metrics states its window and, on the coupled plant, the child's own tracking error."""
     m = active_metrics(ideal_runs[0.3], SETTLE)
-    assert m["window_start_s"] == SETTLE and m["assist"] == 0.3
-    assert max(m["child_rms_tracking_error_deg"]["right"].values()) < 1e-6
+    assert m.window_start_s == SETTLE and m.assist == 0.3
+    assert max(m.child_rms_tracking_error_deg["right"].values()) < 1e-6

@@ -4,10 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from prlle_pin.braces import CoupledPlant
-from prlle_pin.device import SIDES
-from prlle_pin.result import BRACE_NAMES
-from prlle_pin.urdf import tree_prefix
+from prlle_pin.model.urdf import tree_prefix
+from prlle_pin.naming import BRACE_NAMES, SIDES
+from prlle_pin.sim.braces import CoupledPlant
 
 from .conftest import params_for
 
@@ -79,7 +78,7 @@ def test_static_braces_carry_the_passive_childs_weight():
 @pytest.mark.parametrize("misalignment", [None, "knee=0.02,hip_frontal=0.01"])
 def test_undamped_compliant_braces_conserve_energy(misalignment):
     """With no torque, gravity or damping, kinetic + brace spring energy stays constant (RK4, 0.2 s)."""
-    from prlle_pin.compliant import BraceCompliance, CompliantCoupledPlant
+    from prlle_pin.sim.compliant import BraceCompliance, CompliantCoupledPlant
 
     plant = CompliantCoupledPlant(
         params_for("boy10"), BraceCompliance(5e3, 50.0, 0.0, 0.0), misalignment=misalignment

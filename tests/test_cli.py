@@ -5,12 +5,12 @@ import sys
 import pinocchio as pin
 import pytest
 
-from prlle_pin.cli import main
+from prlle_pin.app.cli import main
 
 
 def run(*args):
     return subprocess.run(
-        [sys.executable, "-m", "prlle_pin.cli", *args], capture_output=True, text=True
+        [sys.executable, "-m", "prlle_pin.app.cli", *args], capture_output=True, text=True
     )
 
 
@@ -126,8 +126,8 @@ def test_simulate_with_a_gait_csv_follows_that_gait(tmp_path):
     """`--gait FILE --gait-units deg` drives the run with the file's gait (resampled, both legs)."""
     import numpy as np
 
-    from prlle_pin.gait import GaitTrajectory
-    from prlle_pin.result import SimulationResult
+    from prlle_pin.sim.gait import GaitTrajectory
+    from prlle_pin.sim.result import SimulationResult
 
     paper = GaitTrajectory.paper()
     t = np.linspace(0.0, 10.0, 101)

@@ -3,7 +3,7 @@ import pinocchio as pin
 import pytest
 
 from prlle_pin import build_urdf
-from prlle_pin.device import JOINTS, SIDES
+from prlle_pin.naming import JOINTS, SIDES
 
 from .conftest import ALL_SETS, params_for
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from prlle_pin import Device, DeviceFitError, Subject, parameter_set
-from prlle_pin.device import Range
+from prlle_pin.model.device import Range
 
 
 def test_total_mass_is_the_papers():
@@ -40,7 +40,7 @@ def test_fit_checks_lower_leg_range():
 
 def test_dh_transform_is_rz_tz_tx_rx():
     """A D–H row's transform equals Rz(θ+offset)·Tz(d)·Tx(a)·Rx(α) composed by hand."""
-    from prlle_pin.device import DHRow
+    from prlle_pin.model.device import DHRow
 
     row = DHRow(0.3, 0.1, 0.2, -0.7)
     t = 0.4

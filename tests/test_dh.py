@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from prlle_pin import LumpedLeg
-from prlle_pin.dh import DHChain, foot_position_closed_form
+from prlle_pin.model.dh import DHChain, foot_position_closed_form
 
 from .conftest import params_for
 

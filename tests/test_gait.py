@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from prlle_pin.device import JOINTS, SIDES
+from prlle_pin import GaitError
 from prlle_pin.errors import ParameterError
-from prlle_pin.gait import MIRRORED_JOINTS, GaitError, GaitTrajectory
+from prlle_pin.naming import JOINTS, SIDES
+from prlle_pin.sim.gait import MIRRORED_JOINTS, GaitTrajectory
 
 REFERENCE_TABLE = (
     Path(__file__).resolve().parents[1].parent

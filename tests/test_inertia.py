@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from prlle_pin.errors import InertiaError
-from prlle_pin.inertia import LinkInertia, hollow_cylinder, parallel_axis, solid_cylinder
+from prlle_pin.model.inertia import LinkInertia, hollow_cylinder, parallel_axis, solid_cylinder
 
 
 def random_body(rng: np.random.Generator) -> LinkInertia:

@@ -3,8 +3,7 @@ import warnings
 import numpy as np
 import pytest
 
-from prlle_pin import InertiaError, ParameterError, parameter_set
-from prlle_pin.parameters import InertiaRepairWarning
+from prlle_pin import InertiaError, InertiaRepairWarning, ParameterError, parameter_set
 
 from .conftest import ALL_SETS, params_for
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from prlle_pin import LumpedLeg
-from prlle_pin.dh import DHChain
+from prlle_pin.model.dh import DHChain
 
 from .conftest import params_for
 

@@ -5,11 +5,11 @@ import re
 import numpy as np
 import pytest
 
-from prlle_pin.cli import main
-from prlle_pin.metrics import rms_tracking_error_deg
-from prlle_pin.reproduce import Settings, plan, reproduce
-from prlle_pin.result import SimulationResult
-from prlle_pin.sweep import RunSpec, run_specs
+from prlle_pin.app.cli import main
+from prlle_pin.results.metrics import rms_tracking_error_deg
+from prlle_pin.sim.result import SimulationResult
+from prlle_pin.studies.reproduce import Settings, plan, reproduce
+from prlle_pin.studies.sweep import RunSpec, run_specs
 
 
 @pytest.fixture(scope="module")
@@ -131,8 +131,8 @@ def test_sweep_rejects_duplicate_names_and_unknown_scenarios():
 
 def test_an_error_in_a_worker_process_arrives_as_itself():
     """A child the device cannot fit, run in a process pool, raises DeviceFitError with its fields."""
-    from prlle_pin.anthropometry import Subject
     from prlle_pin.errors import DeviceFitError
+    from prlle_pin.model.anthropometry import Subject
 
     tall = Subject(12, "male", 1.70, 50.0, name="tall")
     specs = [SPECS[0], RunSpec("tall", "active", tall, {"assist": 0.3, "duration": 1.0})]

@@ -3,13 +3,13 @@ import json
 import numpy as np
 import pytest
 
-from prlle_pin import ParameterError
-from prlle_pin.cli import main
-from prlle_pin.device import JOINTS
-from prlle_pin.dh import DHChain
-from prlle_pin.metrics import passive_metrics, rms_tracking_error_deg
-from prlle_pin.result import SimulationResult, columns
-from prlle_pin.simulate import Disturbance, SimulationDivergedError, simulate_passive
+from prlle_pin import ParameterError, SimulationDivergedError
+from prlle_pin.app.cli import main
+from prlle_pin.model.dh import DHChain
+from prlle_pin.naming import JOINTS
+from prlle_pin.results.metrics import passive_metrics, rms_tracking_error_deg
+from prlle_pin.sim.passive import Disturbance, simulate_passive
+from prlle_pin.sim.result import SimulationResult, columns
 
 from .conftest import params_for
 
@@ -125,11 +125,11 @@ def test_parquet_round_trip_equals_csv(passive, tmp_path):
 def test_metrics_shape_and_table5_convention(passive):
     """RMS errors are reported per side and joint in degrees and vanish after the transient."""
     m = passive_metrics(passive, settle=8.0)
-    assert set(m["rms_tracking_error_deg"]) == {"right", "left"}
-    assert set(m["rms_tracking_error_deg"]["left"]) == set(JOINTS)
+    assert set(m.rms_tracking_error_deg) == {"right", "left"}
+    assert set(m.rms_tracking_error_deg["left"]) == set(JOINTS)
     late = rms_tracking_error_deg(passive, start=8.0)
     assert max(late["left"].values()) < 1e-3
-    assert m["rms_tracking_error_deg"]["left"]["knee"] > 0.5
+    assert m.rms_tracking_error_deg["left"]["knee"] > 0.5
 
 
 def test_cli_simulate_passive_writes_result_metrics_and_figures(tmp_path):
@@ -148,7 +148,7 @@ def test_cli_simulate_passive_writes_result_metrics_and_figures(tmp_path):
 @pytest.mark.parametrize("name", ["plle-sim", "paper"])
 def test_coupled_plant_with_rigid_braces_tracks_like_the_lumped_plant(name):
     """Child + exoskeleton welded at the braces follow the lumped plant to 1e-6 rad, braces closed."""
-    from prlle_pin.braces import CoupledPlant
+    from prlle_pin.sim.braces import CoupledPlant
 
     coupled = simulate_passive(params_for(name), plant="coupled", duration=6.0)
     lumped = simulate_passive(params_for(name), plant="lumped", duration=6.0)

@@ -11,8 +11,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from prlle_pin.dh import DHChain
-from prlle_pin.inertia import LinkInertia
+from prlle_pin.model.dh import DHChain
+from prlle_pin.model.inertia import LinkInertia
 
 URDF_RELATIVE = Path(
     "cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"

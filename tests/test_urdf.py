@@ -1,4 +1,3 @@
-import os
 import xml.etree.ElementTree as ET
 
 import mujoco
@@ -7,7 +6,12 @@ import pinocchio as pin
 import pytest
 
 from prlle_pin import KINDS, build_urdf
-from prlle_pin.urdf import load_pinocchio, load_yourdfpy, mujoco_xml, validate_urdf, write_atomic
+from prlle_pin.model.urdf import (
+    load_pinocchio,
+    load_yourdfpy,
+    mujoco_xml,
+    validate_urdf,
+)
 
 from .conftest import ALL_SETS, params_for
 
@@ -110,17 +114,6 @@ def test_world_z_is_up_and_legs_hang_down(urdfs):
         assert foot[0] > hip[0] + 0.1  # the foot link points forward
     assert data.oMf[model.getFrameId("right_dh1")].translation[1] < 0  # right hip is on the right
 
-
-def test_atomic_write_leaves_no_partial_file(tmp_path):
-    """A failed write leaves neither the target nor a temporary file behind."""
-
-    target = tmp_path / "out.urdf"
-    with pytest.raises(TypeError):
-        write_atomic(target, 123)  # type: ignore[arg-type]
-    assert not target.exists()
-    assert os.listdir(tmp_path) == []
-    write_atomic(target, "<robot/>")
-    assert target.read_text() == "<robot/>"
 
 
 def test_unknown_kind_lists_the_kinds():

@@ -16,20 +16,19 @@ import pinocchio as pin
 import pytest
 import umsgpack
 
-from prlle_pin.device import JOINTS, SIDES
-from prlle_pin.errors import ParameterError, PrlleError
-from prlle_pin.result import BRACE_NAMES, SimulationResult
-from prlle_pin.simulate import simulate_passive
-from prlle_pin.urdf import build_urdf
-from prlle_pin.viewer import (
+from prlle_pin.app.viewer import (
     ARROW_HEAD_LENGTH,
     CHILD_COLOR,
     EXO_COLOR,
     MeshcatServer,
-    PortInUseError,
     Viewer,
     params_from_result,
 )
+from prlle_pin.errors import ParameterError, PortInUseError, PrlleError
+from prlle_pin.model.urdf import build_urdf
+from prlle_pin.naming import BRACE_NAMES, JOINTS, SIDES
+from prlle_pin.sim.passive import simulate_passive
+from prlle_pin.sim.result import SimulationResult
 
 from .conftest import params_for
 
@@ -38,7 +37,7 @@ CHROMEDRIVER = Path("/usr/bin/chromedriver")
 #: Canvas pixel variance (mean over R, G, B) above which a screenshot shows the model: measured
 #: 0 for a blank page or meshcat's empty scene, ~90 for the ground grid alone, ~800 with the model.
 BLANK_VARIANCE = 200.0
-VIEW = [sys.executable, "-m", "prlle_pin.cli", "view"]
+VIEW = [sys.executable, "-m", "prlle_pin.app.cli", "view"]
 
 
 # -- helpers ---------------------------------------------------------------------------------

@@ -1,29 +1,88 @@
-"""prlle-pin: paediatric lower-limb exoskeleton design and evaluation by simulation."""
+"""prlle-pin: paediatric lower-limb exoskeleton design and evaluation by simulation.
 
-from .anthropometry import Subject
-from .device import ACTUATED_JOINTS, JOINTS, SIDES, Device
-from .errors import DeviceFitError, InertiaError, ModelError, ParameterError, PrlleError
-from .model import LumpedLeg
-from .parameters import ModelParameters, parameter_set
-from .urdf import KINDS, build_urdf
+The layers, each importing only from the ones before it (``tests/test_layers.py``):
+``errors``, ``naming``, ``_io``, ``tables`` → ``model/`` (child, device, parameter sets,
+URDFs, Pinocchio and closed-form dynamics) → ``sim/`` (gait, control, actuators, plants,
+scenarios, `SimulationResult`) → ``results/`` (metrics, plots, reports) → ``studies/``
+(reproduction of the paper, sweeps) → ``app/`` (the command line and the viewer).
+The names below are the public API.
+"""
 
-__version__ = "0.1.0"
+from ._version import __version__
+from .errors import (
+    DeviceFitError,
+    GaitError,
+    InertiaError,
+    InertiaRepairWarning,
+    MissingDependencyError,
+    ModelError,
+    ParameterError,
+    PortInUseError,
+    PrlleError,
+    ResultError,
+    SimulationDivergedError,
+)
+from .model.anthropometry import Subject
+from .model.device import Device
+from .model.dh import DHChain
+from .model.lumped import LumpedLeg
+from .model.parameters import ModelParameters, parameter_set
+from .model.urdf import KINDS, build_urdf
+from .naming import ACTUATED_JOINTS, BRACE_NAMES, JOINTS, SIDES
+from .results.metrics import (
+    ActiveMetrics,
+    AssistComparison,
+    PassiveMetrics,
+    SideTable,
+    active_metrics,
+    assist_comparison,
+    passive_metrics,
+)
+from .sim.active import simulate_active
+from .sim.actuator import ActuatorModel, TorquePID
+from .sim.compliant import BraceCompliance
+from .sim.gait import GaitTrajectory
+from .sim.passive import Disturbance, simulate_passive
+from .sim.result import SimulationResult
 
 __all__ = [
     "ACTUATED_JOINTS",
+    "BRACE_NAMES",
     "JOINTS",
     "KINDS",
     "SIDES",
+    "ActiveMetrics",
+    "ActuatorModel",
+    "AssistComparison",
+    "BraceCompliance",
+    "DHChain",
     "Device",
     "DeviceFitError",
+    "Disturbance",
+    "GaitError",
+    "GaitTrajectory",
     "InertiaError",
+    "InertiaRepairWarning",
     "LumpedLeg",
+    "MissingDependencyError",
     "ModelError",
     "ModelParameters",
     "ParameterError",
+    "PassiveMetrics",
+    "PortInUseError",
     "PrlleError",
+    "ResultError",
+    "SideTable",
+    "SimulationDivergedError",
+    "SimulationResult",
     "Subject",
+    "TorquePID",
     "__version__",
+    "active_metrics",
+    "assist_comparison",
     "build_urdf",
     "parameter_set",
+    "passive_metrics",
+    "simulate_active",
+    "simulate_passive",
 ]

@@ -56,3 +56,87 @@ class InertiaError(PrlleError, ValueError):
 
 class ModelError(PrlleError):
     """A generated model failed to load or validate."""
+
+
+class GaitError(ParameterError):
+    """Gait samples cannot be used: names the file, and where known the row, column and value.
+
+    Attributes:
+        source: The file (or the description of in-memory samples).
+        problem: What is wrong.
+        row: 1-based data row (header and comment lines not counted), or None.
+        line: 1-based line of the file, or None.
+        column: Column name, or None.
+    """
+
+    def __init__(
+        self,
+        source: str,
+        problem: str,
+        *,
+        row: int | None = None,
+        line: int | None = None,
+        column: str | None = None,
+        value: object = None,
+    ) -> None:
+        self.source = source
+        self.row = row
+        self.line = line
+        self.column = column
+        self.problem = problem
+        where = [str(source)]
+        if row is not None:
+            where.append(f"row {row}" + (f" (line {line})" if line is not None else ""))
+        elif line is not None:
+            where.append(f"line {line}")
+        if column is not None:
+            where.append(f"column {column!r}")
+        location = ", ".join(where)
+        super().__init__(location, value, problem)
+        self.args = (f"{location}: {problem}",)
+
+
+class SimulationDivergedError(PrlleError):
+    """The state left the physical range; the message names the time, leg and joint."""
+
+    def __init__(self, t: float, side: str, joint: str, value: float, limit: float) -> None:
+        self.t, self.side, self.joint, self.value, self.limit = t, side, joint, value, limit
+        super().__init__(
+            f"simulation diverged at t = {t:.3f} s: {side} {joint} speed {value:.3g} rad/s "
+            f"(limit {limit:g})"
+        )
+
+
+class PortInUseError(PrlleError):
+    """The viewer's web server could not listen: the port is taken by another program."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.host = host
+        self.port = port
+        super().__init__(
+            f"port {port} on {host} is already in use; choose another with --port, "
+            "or --port 0 to let the system pick a free one"
+        )
+
+
+class InertiaRepairWarning(UserWarning):
+    """A published link inertia was not a rigid body and has been repaired."""
+
+
+class MissingDependencyError(PrlleError, ImportError):
+    """An optional dependency is not installed; the message names the extra that brings it."""
+
+    def __init__(self, package: str, extra: str, purpose: str) -> None:
+        self.package = package
+        self.extra = extra
+        self.purpose = purpose
+        super().__init__(f"{purpose} needs {package}: pip install 'prlle-pin[{extra}]'")
+
+
+class ResultError(PrlleError, ValueError):
+    """A saved run cannot be read: names the folder or file and what is wrong with it."""
+
+    def __init__(self, source: str, problem: str) -> None:
+        self.source = str(source)
+        self.problem = problem
+        super().__init__(f"{source}: {problem}")

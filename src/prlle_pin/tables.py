@@ -6,6 +6,8 @@ import csv
 from functools import cache
 from importlib import resources
 
+from ._frozen import FrozenMap
+
 
 def data_path(name: str):
     """Path-like handle to a file in ``prlle_pin/data``."""
@@ -13,8 +15,8 @@ def data_path(name: str):
 
 
 @cache
-def read_table(name: str) -> tuple[dict[str, str], ...]:
-    """The rows of a packaged CSV table as dictionaries of strings."""
+def read_table(name: str) -> tuple[FrozenMap, ...]:
+    """The rows of a packaged CSV table as read-only mappings of strings (cached, shared)."""
     text = data_path(name).read_text(encoding="utf-8")
     lines = [line for line in text.splitlines() if line.strip() and not line.startswith("#")]
-    return tuple(csv.DictReader(lines))
+    return tuple(FrozenMap(row) for row in csv.DictReader(lines))

@@ -1,0 +1,63 @@
+"""Values that cannot change under you: a read-only mapping and read-only array copies."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import fields, is_dataclass
+from typing import Any
+
+import numpy as np
+
+
+class FrozenMap(Mapping):
+    """A read-only, picklable mapping (a copy of the one it is made from)."""
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping | None = None, /, **kwargs: Any) -> None:
+        object.__setattr__(self, "_data", dict(data or {}, **kwargs))
+
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __iter__(self) -> Iterator:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"{type(self).__name__} is read-only")
+
+    def __repr__(self) -> str:
+        return f"FrozenMap({self._data!r})"
+
+    def __reduce__(self):
+        return FrozenMap, (self._data,)
+
+
+def frozen_array(values, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """A read-only float copy of ``values`` (reshaped to ``shape`` if given)."""
+    array = np.array(values, dtype=float)
+    if shape is not None:
+        array = array.reshape(shape)
+    array.flags.writeable = False
+    return array
+
+
+def value_key(obj: Any) -> Any:
+    """A hashable key equal for equal values: dataclasses, arrays, mappings, sequences."""
+    if isinstance(obj, np.ndarray):
+        return ("ndarray", obj.shape, obj.dtype.str, obj.tobytes())
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return (type(obj).__name__, *(value_key(getattr(obj, f.name)) for f in fields(obj)))
+    if isinstance(obj, Mapping):
+        return (
+            "map",
+            *((k, value_key(v)) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))),
+        )
+    if isinstance(obj, (list, tuple)):
+        return ("seq", *(value_key(v) for v in obj))
+    if isinstance(obj, float):
+        return ("float", obj.hex())
+    return obj

@@ -1,0 +1,1 @@
+"""The application layer: the ``prlle`` command line, the viewer and its web server."""

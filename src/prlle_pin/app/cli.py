@@ -1,0 +1,674 @@
+"""The ``prlle`` command line; bad input is one line naming the field, never a traceback."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .._io import replace_folder, write_file
+from .._version import __version__
+from ..errors import InertiaRepairWarning, MissingDependencyError, ParameterError, PrlleError
+from ..model.anthropometry import PRESETS, SEXES, Subject
+from ..model.parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, parameter_set
+from ..model.urdf import KINDS, build_urdf
+from ..naming import ACTUATED_JOINTS, SIDES
+from ..sim.active import ACTUATORS
+from ..sim.plant import BRACES, PLANTS
+from ..sim.result import RUN_FILES, to_json
+from .meshcat_server import DEFAULT_HOST, DEFAULT_PORT
+
+
+def owned_by_simulate(entry: Path) -> bool:
+    """Whether an entry of an output folder (written before manifests) is a run's output."""
+    name = entry.name
+    return (
+        name in RUN_FILES
+        or name == "metrics.json"
+        or (name.startswith("assist_") and entry.is_dir())
+        or (name.startswith("fig") and name.endswith(".png"))
+    )
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str) -> None:  # noqa: D102
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _add_source(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("model (one of)")
+    group.add_argument("--params", choices=PUBLISHED_SETS, help="a published parameter set")
+    group.add_argument("--subject", choices=tuple(PRESETS), help="one of the paper's children")
+    group.add_argument("--age", type=float, help="custom child: age [years]")
+    group.add_argument("--sex", choices=SEXES, help="custom child: sex")
+    group.add_argument("--height", type=float, help="custom child: height [m]")
+    group.add_argument("--mass", type=float, help="custom child: body mass [kg]")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse, do not repair, non-physical published inertias",
+    )
+
+
+def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> ModelParameters:
+    custom = {k: getattr(args, k) for k in ("age", "sex", "height", "mass")}
+    given = [k for k, v in custom.items() if v is not None]
+    chosen = [k for k in ("params", "subject") if getattr(args, k)] + (["custom"] if given else [])
+    if len(chosen) > 1:
+        raise ParameterError(
+            "model",
+            " and ".join(chosen),
+            "only one of --params, --subject, or --age/--sex/--height/--mass",
+        )
+    if given:
+        missing = [k for k in custom if custom[k] is None]
+        if missing:
+            raise ParameterError(
+                "--" + missing[0], None, "all of --age, --sex, --height, --mass for a custom child"
+            )
+        source: str | Subject = Subject(**custom, name="custom")
+    else:
+        source = args.params or args.subject or default
+        if source is None:
+            raise ParameterError(
+                "model", None, "--params, --subject or --age/--sex/--height/--mass"
+            )
+    with warnings.catch_warnings():
+        warnings.simplefilter(
+            "ignore", InertiaRepairWarning
+        )  # the repairs are reported from params.notes
+        return parameter_set(source, strict=args.strict)
+
+
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    params = _source(args)
+    text = build_urdf(params, args.kind)
+    if args.out:
+        path = write_file(args.out, text)
+        print(f"wrote {args.kind} URDF of {params.name} to {path}", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _info_dict(params: ModelParameters) -> dict:
+    out: dict = {"name": params.name, "gravity_m_s2": params.gravity, "notes": list(params.notes)}
+    if params.subject is not None:
+        s = params.subject
+        out["subject"] = {
+            "age_years": s.age,
+            "sex": s.sex,
+            "height_m": s.height,
+            "mass_kg": s.mass,
+            "leg_length_m": s.leg_length,
+            "upper_leg_length_m": s.upper_leg_length,
+            "lower_leg_length_m": s.lower_leg_length,
+            "foot_length_m": s.foot_length,
+        }
+    if params.device is not None:
+        out["device"] = {
+            "link_lengths_m": list(params.device.lengths),
+            "link_masses_kg": list(params.device.masses),
+            "total_mass_kg": params.device.total_mass,
+        }
+    out["links"] = []
+    for side, leg in params.legs.items():
+        for tree in ("exo", "child", "lumped"):
+            for i, link in enumerate(getattr(leg, tree)):
+                out["links"].append(
+                    {
+                        "side": side,
+                        "tree": tree,
+                        "link": i + 1,
+                        "name": LINK_NAMES[i],
+                        "length_m": leg.dh[i].a,
+                        **link.as_dict(),
+                    }
+                )
+    return out
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    params = _source(args)
+    info = _info_dict(params)
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    print(f"parameter set: {info['name']}")
+    if "subject" in info:
+        s = info["subject"]
+        print(
+            f"subject: {s['sex']}, {s['age_years']:g} years, {s['height_m']:.3f} m, "
+            f"{s['mass_kg']:.2f} kg; leg {s['leg_length_m']:.3f} m (upper "
+            f"{s['upper_leg_length_m']:.3f}, lower {s['lower_leg_length_m']:.3f}), foot "
+            f"{s['foot_length_m']:.3f} m"
+        )
+    if "device" in info:
+        d = info["device"]
+        lengths = ", ".join(f"{x * 1000:.1f}" for x in d["link_lengths_m"])
+        print(f"device: link lengths [mm] {lengths}; total mass {d['total_mass_kg']:.2f} kg")
+    header = (
+        f"{'side':<6}{'tree':<7}{'link':<22}{'a [m]':>8}{'m [kg]':>9}{'cx':>9}{'cy':>9}{'cz':>9}"
+        f"{'Ixx':>11}{'Iyy':>11}{'Izz':>11}{'Ixy':>11}{'Ixz':>11}{'Iyz':>11}"
+    )
+    print("CoM [m] and inertia about the CoM [kg·m²], in D–H frame i")
+    print(header)
+    for r in info["links"]:
+        print(
+            f"{r['side']:<6}{r['tree']:<7}{str(r['link']) + ' ' + r['name']:<22}"
+            f"{r['length_m']:>8.4f}"
+            f"{r['mass']:>9.4f}{r['com_x']:>9.4f}{r['com_y']:>9.4f}{r['com_z']:>9.4f}"
+            + "".join(f"{r[k]:>11.3e}" for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
+        )
+    for note in info["notes"]:
+        print(f"note: {note}")
+    return 0
+
+
+def _vector(text: str | None, name: str, n: int = 5) -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        values = np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise ParameterError(name, text, f"{n} comma-separated numbers") from None
+    if values.shape != (n,):
+        raise ParameterError(name, text, f"{n} comma-separated numbers")
+    return values
+
+
+def _cmd_query(args: argparse.Namespace) -> int:
+    params = _source(args)
+    q = _vector(args.q, "--q")
+    v = _vector(args.v, "--v")
+    a = _vector(args.a, "--a")
+    v = np.zeros(5) if v is None else v
+    if args.backend == "dh":
+        from ..model.dh import DHChain
+
+        leg = DHChain.for_leg(params, args.side)
+    else:
+        from ..model.lumped import LumpedLeg
+
+        leg = LumpedLeg(params, args.side)
+    result = {
+        "params": params.name,
+        "side": args.side,
+        "backend": args.backend,
+        "q": q.tolist(),
+        "v": v.tolist(),
+        "M": np.asarray(leg.mass_matrix(q)).tolist(),
+        "C": np.asarray(leg.coriolis_matrix(q, v)).tolist(),
+        "G": np.asarray(leg.gravity(q)).tolist(),
+        "bias": np.asarray(leg.bias(q, v)).tolist(),
+        "foot_position": np.asarray(leg.foot_position(q)).tolist(),
+    }
+    if a is not None:
+        result["a"] = a.tolist()
+        result["tau"] = np.asarray(leg.inverse_dynamics(q, v, a)).tolist()
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    with np.printoptions(precision=6, suppress=False, linewidth=120):
+        print(f"{params.name} {args.side} leg ({args.backend}) at q = {q} rad, v = {v} rad/s")
+        for key, unit in (
+            ("M", "kg·m²"),
+            ("C", "N·m·s"),
+            ("G", "N·m"),
+            ("bias", "N·m"),
+            ("foot_position", "m"),
+            ("tau", "N·m"),
+        ):
+            if key in result:
+                print(f"{key} [{unit}] =\n{np.array(result[key])}")
+    return 0
+
+
+def _gait(args: argparse.Namespace):
+    """The gait the options ask for."""
+    from ..sim.gait import GaitTrajectory
+
+    if args.gait is None:
+        kwargs = {} if args.cycle is None else {"cycle_duration": args.cycle}
+        return GaitTrajectory.paper(butterworth=args.butterworth, **kwargs)
+    return GaitTrajectory.from_csv(
+        args.gait, units=args.gait_units, cycle_duration=args.cycle, butterworth=args.butterworth
+    )
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from ..results.metrics import passive_metrics
+    from ..results.plots import figure6
+    from ..sim.passive import Disturbance, simulate_passive
+
+    params = _source(args)
+    disturbance = Disturbance(seed=args.seed) if args.disturbance else None
+    result = simulate_passive(
+        params,
+        gait=_gait(args),
+        plant=args.plant,
+        duration=args.duration,
+        dt=args.dt,
+        kp=args.kp,
+        kd=args.kd,
+        disturbance=disturbance,
+        progress=sys.stderr.isatty(),
+    )
+    out = Path(args.out)
+    metrics = passive_metrics(result)
+    with replace_folder(out, owned=owned_by_simulate) as tmp:
+        result.write_into(tmp, fmt=args.format)
+        write_file(tmp / "metrics.json", to_json(metrics.to_json()))
+        if not args.no_plots:
+            figure6(result, tmp)
+    rms = metrics.rms_tracking_error_deg
+    for side in SIDES:
+        row = ", ".join(f"{j} {rms[side][j]:.4f}" for j in ACTUATED_JOINTS)
+        print(f"{side} RMS tracking error [deg]: {row}")
+    print(f"wrote {out}")
+    return 0
+
+
+def _assist_levels(text: str) -> list[float]:
+    from ..sim.active import check_assist
+
+    levels = []
+    for part in str(text).split(","):
+        if part.strip():
+            levels.append(check_assist(part.strip()))
+    if not levels:
+        raise ParameterError("assist", text, "one or more fractions in [0, 1], e.g. 0,0.3,0.6")
+    return levels
+
+
+def _cmd_simulate_active(args: argparse.Namespace) -> int:
+    from ..results.metrics import active_metrics, level_key, levels_metrics
+    from ..results.plots import figure7
+    from ..sim.active import simulate_active
+    from ..sim.actuator import ActuatorModel
+    from ..sim.compliant import BraceCompliance
+    from ..sim.misalignment import parse_misalignment
+
+    levels = _assist_levels(args.assist)
+    offsets = parse_misalignment(args.misalignment)
+    compliance = BraceCompliance(
+        translational_stiffness=args.translational_stiffness,
+        rotational_stiffness=args.rotational_stiffness,
+        translational_damping=args.translational_damping,
+        rotational_damping=args.rotational_damping,
+    )
+    actuator_model = ActuatorModel(time_constant=args.time_constant)
+    params = _source(args)
+    gait = _gait(args)
+    results = []
+    for level in levels:
+        result = simulate_active(
+            params,
+            level,
+            gait=gait,
+            plant=args.plant,
+            braces=args.braces,
+            actuator=args.actuator,
+            actuator_model=actuator_model,
+            compliance=compliance,
+            misalignment=offsets,
+            duration=args.duration,
+            dt=args.dt,
+            kp=args.kp,
+            kd=args.kd,
+            progress=sys.stderr.isatty(),
+        )
+        results.append(result)
+    out = Path(args.out)
+    with replace_folder(out, owned=owned_by_simulate) as tmp:
+        if len(results) == 1:
+            metrics = active_metrics(results[0], args.settle)
+            results[0].write_into(tmp, fmt=args.format)
+            per_level = {level_key(levels[0]): metrics}
+        else:
+            metrics = levels_metrics(results, args.settle)
+            per_level = dict(metrics.levels)
+            for result in results:
+                key = level_key(result.metadata["assist"])
+                (tmp / f"assist_{key}").mkdir()
+                result.write_into(tmp / f"assist_{key}", fmt=args.format)
+                write_file(
+                    tmp / f"assist_{key}" / "metrics.json", to_json(per_level[key].to_json())
+                )
+        write_file(tmp / "metrics.json", to_json(metrics.to_json()))
+        if not args.no_plots:
+            figure7(results, tmp)
+    for key, m in per_level.items():
+        power = m.peak_actuator_power_w["right"]
+        row = ", ".join(f"{j} {power[j]:.2f}" for j in ACTUATED_JOINTS)
+        print(f"assist {key}: right peak actuator power [W]: {row}")
+    if len(results) > 1:
+        red = metrics.comparison.child_torque_max_reduction_pct
+        for key in list(red)[1:]:
+            row = ", ".join(f"{j} {red[key]['right'][j]:.1f}" for j in ACTUATED_JOINTS)
+            print(f"assist {key}: right child max-torque reduction [%]: {row}")
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ..results.metrics import level_key
+    from ..results.summary import plot_summary, read_children, summary_rows, write_summary
+    from ..sim.misalignment import parse_misalignment
+    from ..studies.sweep import RunSpec, run_specs
+
+    levels = _assist_levels(args.assist)
+    sources: list = [s.strip() for s in args.subjects.split(",") if s.strip()]
+    valid = (*PUBLISHED_SETS, *PRESETS)
+    for name in sources:
+        if name not in valid:
+            raise ParameterError("subjects", name, f"names from {', '.join(valid)}")
+    if args.children:
+        sources += read_children(args.children)
+    if not sources:
+        raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
+    labels = [s if isinstance(s, str) else s.name for s in sources]
+    if len(set(labels)) != len(labels):
+        raise ParameterError("children", labels, "unique names")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaRepairWarning)
+        for source in sources:  # a child the device cannot fit fails here, before any run
+            parameter_set(source)
+    kwargs = {
+        "plant": args.plant,
+        "braces": args.braces,
+        "actuator": args.actuator,
+        "misalignment": parse_misalignment(args.misalignment),
+        "duration": args.duration,
+    }
+    specs = [
+        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs})
+        for label, source in zip(labels, sources, strict=True)
+        for c in levels
+    ]
+    out = Path(args.out)
+
+    def save(spec, result, _seconds):
+        if args.save_runs:
+            result.save(out / "runs" / spec.name)
+
+    outcomes = run_specs(
+        specs,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=sys.stderr.isatty(),
+        on_result=save,
+    )
+    runs = {
+        label: [outcomes[i * len(levels) + k][0] for k in range(len(levels))]
+        for i, label in enumerate(labels)
+    }
+    rows = summary_rows(runs, args.settle)
+    write_summary(rows, out / "summary.csv")
+    if not args.no_plots:
+        plot_summary(rows, out / "summary.png")
+    for row in rows:
+        print(
+            f"{row['child']:>12} C={row['assist']:<4g} knee power {row['peak_power_w.knee']:6.2f} W"
+            f"  child knee torque -{row['child_torque_max_reduction_pct.knee']:5.1f} %"
+        )
+    print(f"wrote {out / 'summary.csv'} ({len(rows)} rows)")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ..studies.reproduce import Settings, reproduce
+
+    parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
+    for part in parts:
+        if part not in ("passive", "active"):
+            raise ParameterError("parts", args.parts, "passive, active or passive,active")
+    settings = Settings(
+        quick=args.quick,
+        kp=args.kp,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        parts=parts,
+    )
+    outcome = reproduce(args.out, settings, progress=sys.stderr.isatty())
+    for part, seconds in outcome.part_times.items():
+        print(f"{part:>8}: {seconds:7.2f} s")
+    print(f"wrote {outcome.report_paths[0]} and {outcome.report_paths[1]}")
+    return 0
+
+
+_SOURCE_OPTIONS = ("params", "subject", "age", "sex", "height", "mass")
+
+
+def add_view_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``prlle view``'s own options (the model source options are the CLI's)."""
+    parser.add_argument("--result", help="a saved run (directory) to play as an animation")
+    parser.add_argument(
+        "--port",
+        type=int,
+        default=DEFAULT_PORT,
+        help=f"web server port (default {DEFAULT_PORT}; 0: any free port)",
+    )
+    parser.add_argument(
+        "--host", default=DEFAULT_HOST, help=f"address to listen on (default {DEFAULT_HOST})"
+    )
+    parser.add_argument("--open", action="store_true", help="open the page in a web browser")
+    parser.add_argument(
+        "--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)"
+    )
+    parser.add_argument(
+        "--force-scale",
+        type=float,
+        default=None,
+        help=f"brace-force arrow length per force [m/N] (default: longest arrow {0.25:g} m)",
+    )
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    """Run ``prlle view``: serve until Ctrl-C, then return 0.
+
+    With ``--result`` and no model option given, the run's own parameter set is drawn when its
+    metadata names one.
+    """
+    from ..sim.result import SimulationResult
+    from .viewer import params_from_result, serve
+
+    params = _source(args)
+    result = None
+    label = ""
+    if getattr(args, "result", None):
+        result = SimulationResult.load(args.result)
+        label = str(Path(args.result))
+        explicit = any(getattr(args, k, None) is not None for k in _SOURCE_OPTIONS)
+        if not explicit:
+            params = params_from_result(result.metadata, getattr(args, "strict", False)) or params
+    try:
+        serve(
+            params,
+            result=result,
+            host=getattr(args, "host", DEFAULT_HOST),
+            port=getattr(args, "port", DEFAULT_PORT),
+            speed=getattr(args, "speed", 1.0),
+            force_scale=getattr(args, "force_scale", None),
+            open_browser=getattr(args, "open", False),
+            label=label,
+        )
+    except KeyboardInterrupt:  # Ctrl-C while loading
+        pass
+    return 0
+
+
+def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_help: str) -> None:
+    """The options every ``simulate`` scenario shares: gait, time, gains and output."""
+    p.add_argument(
+        "--gait", default=None, help="a CSV of joint angles over one cycle (default: the paper's)"
+    )
+    p.add_argument("--gait-units", choices=("auto", "deg", "rad"), default="auto")
+    p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
+    p.add_argument(
+        "--butterworth", action="store_true", help="the paper's zero-lag 1.5 Hz low-pass"
+    )
+    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--dt", type=float, default=dt_default, help=dt_help)
+    p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
+    p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--out", required=True, help="output directory")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``prlle`` argument parser."""
+    parser = _Parser(prog="prlle", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"prlle-pin {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("urdf", help="write a generated URDF")
+    _add_source(p)
+    p.add_argument("--kind", choices=KINDS, default="lumped")
+    p.add_argument("--out", help="output file (written atomically); stdout if omitted")
+    p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("info", help="the subject, the fitted device and every link")
+    _add_source(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_info)
+
+    p = sub.add_parser("query", help="M, C, G, bias (and τ with --a) at one state")
+    _add_source(p)
+    p.add_argument("--side", choices=SIDES, default="right")
+    p.add_argument("--q", required=True, help="joint angles q1,…,q5 [rad]")
+    p.add_argument("--v", help="joint velocities [rad/s] (default 0)")
+    p.add_argument("--a", help="joint accelerations [rad/s²]: also print τ")
+    p.add_argument("--backend", choices=("pinocchio", "dh"), default="pinocchio")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_query)
+
+    p = sub.add_parser("simulate", help="run a scenario and write its result, metrics and figures")
+    scenarios = p.add_subparsers(dest="scenario", required=True, parser_class=_Parser)
+    p = scenarios.add_parser("passive", help="the exoskeleton supplies every torque (Section 4.1)")
+    _add_source(p)
+    p.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default="lumped",
+        help="lumped (Simulink model) or coupled (child + device + braces)",
+    )
+    p.add_argument(
+        "--disturbance", action="store_true", help="white noise on the right leg, 15-20 s"
+    )
+    p.add_argument("--seed", type=int, default=23341, help="seed of the disturbance")
+    _add_run_options(p, dt_default=0.01, dt_help="RK4 step [s]")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = scenarios.add_parser(
+        "active", help="the exoskeleton supplies C·τ_CTC, the child the rest (Section 4.2)"
+    )
+    _add_source(p)
+    p.add_argument(
+        "--assist", required=True, help="assist fraction(s) C in [0, 1]: 0.3 or 0,0.3,0.6"
+    )
+    p.add_argument("--plant", choices=PLANTS, default="coupled", help="default coupled")
+    p.add_argument(
+        "--braces", choices=BRACES, default="rigid", help="rigid (6D welds) or compliant"
+    )
+    p.add_argument(
+        "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
+    )
+    p.add_argument("--time-constant", type=float, default=0.01, help="actuator lag [s]")
+    p.add_argument(
+        "--misalignment",
+        default=None,
+        help="joint=offset [m] pairs, e.g. hip_frontal=0.02,knee=0.01",
+    )
+    p.add_argument("--translational-stiffness", type=float, default=5.0e3, help="[N/m]")
+    p.add_argument("--rotational-stiffness", type=float, default=50.0, help="[N·m/rad]")
+    p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
+    p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
+    _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
+    p.add_argument(
+        "--settle", type=float, default=10.0, help="metrics use t ≥ settle [s] (after start-up)"
+    )
+    p.set_defaults(func=_cmd_simulate_active)
+
+    p = sub.add_parser(
+        "sweep", help="active runs for many children and assist levels; summary.csv and a plot"
+    )
+    p.add_argument(
+        "--subjects",
+        default="girl8,boy10,boy12",
+        help="sets or presets (default girl8,boy10,boy12)",
+    )
+    p.add_argument("--children", help="a CSV of children: name,age,sex,height [m],mass [kg]")
+    p.add_argument("--assist", default="0,0.3,0.6", help="assist fractions (default 0,0.3,0.6)")
+    p.add_argument("--plant", choices=PLANTS, default="coupled", help="default coupled")
+    p.add_argument(
+        "--braces", choices=BRACES, default="rigid", help="rigid (6D welds) or compliant"
+    )
+    p.add_argument(
+        "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
+    )
+    p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
+    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--settle", type=float, default=10.0, help="metrics use t ≥ settle [s]")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
+    p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")
+    p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--out", required=True, help="output directory")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "reproduce", help="rerun the paper's experiments; write report.md/.html and every run"
+    )
+    p.add_argument("--out", default="reproduction", help="output directory (default reproduction)")
+    p.add_argument(
+        "--quick", action="store_true", help="13-s active runs (metrics after 3 s), for CI"
+    )
+    p.add_argument("--kp", type=float, default=25.0, help="controller gain K_p [1/s²]")
+    p.add_argument("--workers", type=int, default=1, help="processes for the runs (default 1)")
+    p.add_argument(
+        "--parts", default="passive,active", help="which scenarios to run (default passive,active)"
+    )
+    p.add_argument(
+        "--scheduler", default=None, help="dask (a local cluster) or a tcp://host:port address"
+    )
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("view", help="show the model and play a saved run in the browser")
+    _add_source(p)
+    add_view_arguments(p)
+    p.set_defaults(func=_cmd_view)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except BrokenPipeError:  # e.g. `prlle info | head`: the reader has gone, not an error
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115
+        return 0
+    except MissingDependencyError as exc:
+        print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
+        return 3
+    except PrlleError as exc:
+        print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

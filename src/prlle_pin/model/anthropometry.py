@@ -1,0 +1,164 @@
+"""A child's body: segment lengths, masses, centres of mass and inertias from height, mass and age.
+
+Sources (each a data file with its citation): segment lengths from the paper's Table 1
+(50th-percentile children, Whitley et al. 2009 / Fryar et al. 2012) as proportions of height,
+interpolated in height between the 8-year-old girl and the 12-year-old boy; segment mass fractions
+from Jensen (1986, 1989) interpolated in age; centre-of-mass positions and radii of gyration from
+de Leva (1996) by sex; preset masses from the CDC 2000 BMI-for-age 50th percentile.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..tables import read_table
+
+SEXES = ("female", "male")
+SEGMENTS = ("thigh", "shank", "foot")
+#: Ankle joint height above the sole as a fraction of stature (Winter 2009, Fig. 4.1: 0.039 H).
+ANKLE_HEIGHT_FRACTION = 0.039
+AGE_RANGE = (4.0, 18.0)
+HEIGHT_RANGE = (0.5, 2.2)
+MASS_RANGE = (8.0, 150.0)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One body segment in its own axes (x along the segment, proximal to distal).
+
+    Attributes:
+        name: ``thigh``, ``shank`` or ``foot``.
+        length: Segment length [m].
+        mass: Segment mass [kg].
+        com_fraction: Centre of mass from the proximal end, as a fraction of ``length``.
+        inertia_diag: Centroidal moments about (longitudinal, sagittal, transverse) axes [kg·m²].
+    """
+
+    name: str
+    length: float
+    mass: float
+    com_fraction: float
+    inertia_diag: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Subject:
+    """A child to be fitted with the exoskeleton.
+
+    Attributes:
+        age: Age [years].
+        sex: ``"female"`` or ``"male"``.
+        height: Standing height [m].
+        mass: Body mass [kg].
+        name: A label for reports.
+    """
+
+    age: float
+    sex: str
+    height: float
+    mass: float
+    name: str = "subject"
+
+    def __post_init__(self) -> None:
+        _in_range("age", self.age, AGE_RANGE, "years")
+        if self.sex not in SEXES:
+            raise ParameterError("sex", self.sex, f"one of {', '.join(SEXES)}")
+        _in_range("height", self.height, HEIGHT_RANGE, "m")
+        _in_range("mass", self.mass, MASS_RANGE, "kg")
+
+    @classmethod
+    def preset(cls, name: str) -> Subject:
+        """The paper's subjects: ``girl8``, ``boy10`` (nominal, 1.33 m, 38.0 kg), ``boy12``."""
+        if name not in PRESETS:
+            raise ParameterError("subject", name, f"one of {', '.join(PRESETS)}")
+        return PRESETS[name]
+
+    # -- dimensions ---------------------------------------------------------------------------
+    def _table1_ratio(self, column: str) -> float:
+        rows = {r["row"]: r for r in read_table("children_table1.csv")}
+        h0, h1 = float(rows["girl8"]["H_cm"]) / 100, float(rows["boy12"]["H_cm"]) / 100
+        r0 = float(rows["girl8"][column]) / float(rows["girl8"]["H_cm"])
+        r1 = float(rows["boy12"][column]) / float(rows["boy12"]["H_cm"])
+        return float(np.interp(self.height, [h0, h1], [r0, r1]))
+
+    @property
+    def upper_leg_length(self) -> float:
+        """Hip to knee (Table 1's ULL) [m]."""
+        return self._table1_ratio("ULL_cm") * self.height
+
+    @property
+    def lower_leg_length(self) -> float:
+        """Knee to sole (Table 1's LLL) [m]."""
+        return self._table1_ratio("LLL_cm") * self.height
+
+    @property
+    def leg_length(self) -> float:
+        """Hip to sole, ULL + LLL [m]."""
+        return self.upper_leg_length + self.lower_leg_length
+
+    @property
+    def foot_length(self) -> float:
+        """Heel to toe tip (Table 1's FL) [m]."""
+        return self._table1_ratio("FL_cm") * self.height
+
+    @property
+    def ankle_height(self) -> float:
+        """Ankle joint centre above the sole [m]."""
+        return ANKLE_HEIGHT_FRACTION * self.height
+
+    @property
+    def shank_length(self) -> float:
+        """Knee to ankle joint centre [m]."""
+        return self.lower_leg_length - self.ankle_height
+
+    # -- mass properties ------------------------------------------------------------------------
+    def mass_fraction(self, segment: str) -> float:
+        """Jensen's segment mass fraction at this age (linear in age, held outside 6–12 y)."""
+        rows = read_table("segments_jensen.csv")
+        ages = [float(r["age_years"]) for r in rows]
+        values = [float(r[f"{segment}_pct"]) / 100.0 for r in rows]
+        return float(np.interp(self.age, ages, values))
+
+    def segment(self, name: str) -> Segment:
+        """Length, mass, CoM and centroidal inertia of ``thigh``, ``shank`` or ``foot``."""
+        if name not in SEGMENTS:
+            raise ParameterError("segment", name, f"one of {', '.join(SEGMENTS)}")
+        row = next(
+            r
+            for r in read_table("segments_deleva1996.csv")
+            if r["sex"] == self.sex and r["segment"] == name
+        )
+        length = {
+            "thigh": self.upper_leg_length,
+            "shank": self.shank_length,
+            "foot": self.foot_length,
+        }[name]
+        mass = self.mass_fraction(name) * self.mass
+        radii = [float(row[k]) for k in ("r_longitudinal", "r_sagittal", "r_transverse")]
+        inertia = tuple(mass * (r * length) ** 2 for r in radii)
+        return Segment(name, length, mass, float(row["com_fraction"]), inertia)
+
+
+def _in_range(field: str, value: float, bounds: tuple[float, float], unit: str) -> None:
+    low, high = bounds
+    try:
+        ok = low <= float(value) <= high
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ParameterError(field, value, f"a number in [{low:g}, {high:g}] {unit}")
+
+
+def _preset_mass(name: str) -> float:
+    row = next(r for r in read_table("growth_cdc2000.csv") if r["preset"] == name)
+    return round(float(row["bmi_p50_kg_m2"]) * float(row["height_m"]) ** 2, 2)
+
+
+PRESETS: dict[str, Subject] = {
+    "girl8": Subject(8.0, "female", 1.236, _preset_mass("girl8"), name="girl8"),
+    "boy10": Subject(10.0, "male", 1.33, 38.0, name="boy10"),
+    "boy12": Subject(12.0, "male", 1.41, _preset_mass("boy12"), name="boy12"),
+}

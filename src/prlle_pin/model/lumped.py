@@ -1,0 +1,117 @@
+"""Pinocchio models of the lumped legs: M (CRBA), C, G, RNEA, ABA and the foot point.
+
+`LumpedLeg` is one leg of the lumped ("Simplified/Simulink") model, loaded from the generated
+``lumped`` URDF and reduced to that leg's five joints (hip_frontal, hip_transverse, hip_sagittal,
+knee, ankle) in the D–H θ coordinates of Table 2. Every method is one Pinocchio call on
+preallocated data, so the wrapper adds only a Python call to raw Pinocchio.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ParameterError
+from ..naming import JOINTS, SIDES
+from .parameters import ModelParameters
+from .urdf import build_urdf, load_pinocchio, tree_prefix
+
+
+def _vec(x) -> np.ndarray:
+    """A float vector from any sequence (arrays pass through without a copy)."""
+    return np.asarray(x, dtype=float)
+
+
+def reduced_leg_model(full: pin.Model, side: str, tree: str = "lumped") -> pin.Model:
+    """Lock every joint of ``full`` except the five of ``side``'s ``tree`` (at q = 0)."""
+    prefix = tree_prefix(side, tree)
+    keep = {prefix + joint for joint in JOINTS}
+    missing = keep - set(full.names)
+    if missing:
+        raise ParameterError("tree", tree, f"a tree of the model (missing {sorted(missing)})")
+    lock = [full.getJointId(name) for name in full.names[1:] if name not in keep]
+    reduced = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+    return reduced
+
+
+class LumpedLeg:
+    """One leg of the lumped model, in the authors' joint coordinates.
+
+    Args:
+        params: A parameter set (`parameter_set`).
+        side: ``"right"`` or ``"left"``.
+
+    Attributes:
+        model: The `pinocchio.Model` of this leg (5 revolute joints, fixed base).
+        data: Its `pinocchio.Data`.
+        side: The side.
+    """
+
+    def __init__(self, params: ModelParameters, side: str) -> None:
+        if side not in SIDES:
+            raise ParameterError("side", side, f"one of {', '.join(SIDES)}")
+        self.side = side
+        self.params = params
+        self.urdf = build_urdf(params, "lumped")
+        self.model = reduced_leg_model(load_pinocchio(self.urdf), side)
+        self.model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+        self.data = self.model.createData()
+        prefix = tree_prefix(side, "lumped")
+        self.joint_names = tuple(prefix + joint for joint in JOINTS)
+        self.base_frame = self.model.getFrameId(prefix + "dh0")
+        self.foot_frame = self.model.getFrameId(prefix + "dh5")
+        pin.framesForwardKinematics(self.model, self.data, pin.neutral(self.model))
+        self._base_inv = self.data.oMf[self.base_frame].inverse()
+
+    @property
+    def nv(self) -> int:
+        """Number of joints (5)."""
+        return self.model.nv
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q) [kg·m²], symmetric, by CRBA."""
+        try:
+            return pin.crba(self.model, self.data, q)
+        except TypeError:  # a list or tuple: convert once
+            return pin.crba(self.model, self.data, _vec(q))
+
+    def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, q̇) [N·m·s] with Ṁ − 2C skew-symmetric (Christoffel form)."""
+        try:
+            return pin.computeCoriolisMatrix(self.model, self.data, q, v)
+        except TypeError:  # a list or tuple: convert once
+            return pin.computeCoriolisMatrix(self.model, self.data, _vec(q), _vec(v))
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """G(q) [N·m]."""
+        try:
+            return pin.computeGeneralizedGravity(self.model, self.data, q)
+        except TypeError:  # a list or tuple: convert once
+            return pin.computeGeneralizedGravity(self.model, self.data, _vec(q))
+
+    def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, q̇) q̇ + G(q) [N·m]."""
+        try:
+            return pin.nonLinearEffects(self.model, self.data, q, v)
+        except TypeError:  # a list or tuple: convert once
+            return pin.nonLinearEffects(self.model, self.data, _vec(q), _vec(v))
+
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """τ = M q̈ + C q̇ + G [N·m] by RNEA."""
+        try:
+            return pin.rnea(self.model, self.data, q, v, a)
+        except TypeError:  # a list or tuple: convert once
+            return pin.rnea(self.model, self.data, _vec(q), _vec(v), _vec(a))
+
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q̈ = M⁻¹(τ − C q̇ − G) [rad/s²] by ABA."""
+        try:
+            return pin.aba(self.model, self.data, q, v, tau)
+        except TypeError:  # a list or tuple: convert once
+            return pin.aba(self.model, self.data, _vec(q), _vec(v), _vec(tau))
+
+    def foot_position(self, q: np.ndarray) -> np.ndarray:
+        """The foot point (origin of D–H frame 5) in the leg's D–H base frame 0 [m]."""
+        pin.forwardKinematics(self.model, self.data, _vec(q))  # (a copy only for non-arrays)
+        placement = pin.updateFramePlacement(self.model, self.data, self.foot_frame)
+        return self._base_inv.act(placement.translation)

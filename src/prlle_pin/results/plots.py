@@ -1,0 +1,144 @@
+"""Figures of runs as PNG files: the paper's Figure 6 panels A–D and Figure 7 panels A–C."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .._io import save_figure
+from ..naming import ACTUATED_JOINTS, JOINTS, SIDES
+from ..sim.result import SimulationResult
+from ..naming import BRACE_NAMES
+
+LABELS = {
+    "hip_frontal": "Hip (A/A)",
+    "hip_sagittal": "Hip (F/E)",
+    "knee": "Knee (F/E)",
+    "ankle": "Ankle (D/P)",
+}
+
+
+def subplots(nrows: int = 1, ncols: int = 1, *, figsize=(8, 6), **kwargs):
+    """A figure and its axes, made without pyplot (no backend chosen, no global state)."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
+
+
+def _joint_grid(result: SimulationResult, quantity: str, ylabel: str, desired: str | None):
+    fig, axes = subplots(len(ACTUATED_JOINTS), 2, figsize=(11, 9), sharex=True)
+    for c, side in enumerate(SIDES):
+        values = result.joints(side, quantity)
+        ref = result.joints(side, desired) if desired else None
+        for r, joint in enumerate(ACTUATED_JOINTS):
+            j = JOINTS.index(joint)
+            ax = axes[r, c]
+            scale = np.degrees if quantity == "q" else (lambda x: x)
+            ax.plot(result.t, scale(values[:, j]), label="simulated")
+            if ref is not None:
+                ax.plot(result.t, scale(ref[:, j]), "--", label="desired")
+            ax.set_title(f"{side} {LABELS[joint]}", fontsize=9)
+            ax.set_ylabel(ylabel)
+            ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    axes[-1, 1].set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=8)
+    return fig
+
+
+def figure6(result: SimulationResult, directory: str | Path) -> list[Path]:
+    """Write fig6A_joint_angles.png, fig6B_torques.png, fig6C_brace_forces.png, fig6D_foot.png."""
+    out = Path(directory)
+    paths = [
+        save_figure(_joint_grid(result, "q", "angle [deg]", "q_desired"), out / "fig6A_joint_angles.png"),
+        save_figure(_joint_grid(result, "tau_exo", "torque [N·m]", None), out / "fig6B_torques.png"),
+    ]
+    fig, axes = subplots(len(BRACE_NAMES), 2, figsize=(11, 7), sharex=True)
+    for c, side in enumerate(SIDES):
+        for r, brace in enumerate(BRACE_NAMES):
+            f = result.series[f"{side}.{brace}_brace.force_perp"]
+            ax = axes[r, c]
+            if np.all(np.isfinite(f)):
+                ax.plot(result.t, f)
+            else:
+                ax.text(0.5, 0.5, "no braces on this plant", ha="center", transform=ax.transAxes)
+            ax.set_title(f"{side} {brace} brace, perpendicular force", fontsize=9)
+            ax.set_ylabel("[N]")
+            ax.grid(alpha=0.3)
+    paths.append(save_figure(fig, out / "fig6C_brace_forces.png"))
+    fig = Figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    for side in SIDES:
+        p = result.foot(side)
+        ax.plot(-p[:, 2], p[:, 0], p[:, 1], label=f"{side} foot")
+    ax.set_xlabel("forward −z₀ [m]")
+    ax.set_ylabel("lateral x₀ [m]")
+    ax.set_zlabel("up y₀ [m]")
+    ax.legend()
+    paths.append(save_figure(fig, out / "fig6D_foot.png"))
+    return paths
+
+
+def _last_cycle(result: SimulationResult, cycle: float) -> np.ndarray:
+    """Rows of the last full gait cycle (all rows if the run is shorter)."""
+    t = result.t
+    keep = t >= t[-1] - cycle + 1e-9
+    return keep if t[-1] >= cycle else np.ones_like(keep)
+
+
+def figure7(
+    results: list[SimulationResult],
+    directory: str | Path,
+    side: str = "right",
+    cycle: float = 10.0,
+) -> list[Path]:
+    """Write the paper's Figure 7 panels for runs at several assist levels, over one gait cycle.
+
+    Files: fig7A_child_torques.png (the child's joint torques), fig7B_actuator_torques.png
+    (the exoskeleton's delivered torques) and fig7C_brace_forces.png (perpendicular forces).
+
+    Args:
+        results: Active runs, one per assist level.
+        directory: Output directory.
+        side: The leg shown (the paper shows the right leg).
+        cycle: Gait cycle duration [s]; the last cycle of each run is drawn.
+    """
+    out = Path(directory)
+    paths = []
+    for quantity, name, title in (
+        ("tau_child", "fig7A_child_torques.png", "child torque"),
+        ("tau_exo", "fig7B_actuator_torques.png", "actuator torque"),
+    ):
+        fig, axes = subplots(1, len(ACTUATED_JOINTS), figsize=(14, 3.4))
+        for r in results:
+            keep = _last_cycle(r, cycle)
+            t = r.t[keep] - r.t[keep][0]
+            values = r.joints(side, quantity)[keep]
+            for ax, joint in zip(axes, ACTUATED_JOINTS, strict=True):
+                label = f"{100 * r.metadata.get('assist', 0):.0f} % assist"
+                ax.plot(t, values[:, JOINTS.index(joint)], label=label)
+        for ax, joint in zip(axes, ACTUATED_JOINTS, strict=True):
+            ax.set_title(f"{side} {LABELS[joint]}: {title}", fontsize=9)
+            ax.set_xlabel("gait cycle time [s]")
+            ax.grid(alpha=0.3)
+        axes[0].set_ylabel("[N·m]")
+        axes[0].legend(fontsize=8)
+        paths.append(save_figure(fig, out / name))
+    fig, axes = subplots(1, len(BRACE_NAMES), figsize=(12, 3.4))
+    for r in results:
+        keep = _last_cycle(r, cycle)
+        t = r.t[keep] - r.t[keep][0]
+        for ax, brace in zip(axes, BRACE_NAMES, strict=True):
+            f = r.series[f"{side}.{brace}_brace.force_perp"][keep]
+            if np.all(np.isfinite(f)):
+                ax.plot(t, f, label=f"{100 * r.metadata.get('assist', 0):.0f} % assist")
+    for ax, brace in zip(axes, BRACE_NAMES, strict=True):
+        ax.set_title(f"{side} {brace} brace, perpendicular force", fontsize=9)
+        ax.set_xlabel("gait cycle time [s]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("[N]")
+    if axes[0].lines:
+        axes[0].legend(fontsize=8)
+    paths.append(save_figure(fig, out / "fig7C_brace_forces.png"))
+    return paths

@@ -1,0 +1,1 @@
+"""The simulation layer: gait, control, actuators, plants, the passive and active scenarios."""

@@ -1,0 +1,266 @@
+"""The active-user scenario (Section 4.2): the exoskeleton supplies C·τ_CTC, the child the rest.
+
+Control (the paper's Fig. 3):
+
+- τ_CTC is the computed torque of the passive scenario (Eq. 11 on the lumped model) at the
+  exoskeleton's measured state; the reference of each actuated joint is τ_ref = C τ_CTC.
+- The four actuated joints per leg (hip frontal, hip sagittal, knee, ankle) deliver τ_exo through
+  the actuator model and its torque PID (`actuator.py`), or exactly τ_ref with ideal actuators.
+  The hip transverse joint of the device is passive: it turns freely with the child (τ_exo = 0).
+- The child is a computed-torque controller too, with the same internal model (its own body and
+  the device it wears, i.e. the lumped model) and the same gains, at its own joints' state. It
+  feels the device's torque and supplies what is still needed: τ_child = τ_CTC(q_c, q̇_c) − τ_exo.
+  With aligned axes and ideal actuators τ_child = (1 − C) τ_CTC exactly; the actuators' lag and
+  misaligned axes (where the device's torque reaches the child's joints through the braces, not
+  one to one) make the child's share differ from 1 − C, and the child's feedback keeps the gait.
+
+Plants: ``"coupled"`` (child and exoskeleton trees with rigid or compliant braces; compliant ones
+allow misaligned axes) and ``"lumped"`` (one chain per leg carrying τ_exo + τ_child; no braces).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+import pinocchio as pin
+
+from .._version import __version__
+from ..errors import ParameterError
+from ..model.anthropometry import Subject
+from ..model.parameters import ModelParameters, as_parameters
+from ..naming import ACTUATED_JOINTS, JOINTS, SIDES
+from .actuator import ActuatorBank, ActuatorModel, TorquePID
+from .control import ComputedTorqueController
+from .engine import (
+    RunLog,
+    assemble_result,
+    check_settings,
+    desired_grid,
+    divergence_handler,
+    joint_maps,
+)
+from .integrate import rk4
+from .plant import BRACES, LumpedPlant, make_plant
+from .result import SimulationResult
+
+ACTUATORS = ("ideal", "pid")
+#: Joints with a motor on each leg (the hip transverse joint is passive).
+ACTUATED = ACTUATED_JOINTS
+
+
+DEFAULT_DT = 0.01
+#: Steps tried, largest first, when the default is too long for the actuators or the braces.
+NICE_STEPS = (0.01, 0.005, 0.0025, 0.002, 0.001, 0.0005, 0.00025, 0.0002, 0.0001, 5e-5, 2e-5, 1e-5)
+
+
+def _step(dt: float, requested: float | None, limit: float, why: str) -> float:
+    """``dt`` if it is within ``limit`` [s]; else the largest nice step that is (default only)."""
+    if dt <= limit:
+        return dt
+    if requested is not None:
+        raise ParameterError("dt", requested, f"≤ {limit:.3g} s for {why} (RK4 stability)")
+    for step in NICE_STEPS:
+        if step <= limit:
+            return step
+    raise ParameterError("dt", dt, f"≤ {limit:.3g} s for {why}: stiffer than this tool supports")
+
+
+def check_assist(value: float) -> float:
+    """An assist fraction C in [0, 1], or a ParameterError naming it."""
+    try:
+        c = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError("assist", value, "a fraction in [0, 1]") from None
+    if not 0.0 <= c <= 1.0:
+        raise ParameterError("assist", value, "a fraction in [0, 1]")
+    return c
+
+
+def simulate_active(
+    params: ModelParameters | str | Subject,
+    assist: float,
+    *,
+    gait=None,
+    plant: str = "coupled",
+    braces: str = "rigid",
+    actuator: str = "ideal",
+    actuator_model: ActuatorModel | None = None,
+    pid: TorquePID | None = None,
+    compliance=None,
+    misalignment=None,
+    duration: float = 30.0,
+    dt: float | None = None,
+    kp: float | np.ndarray = 25.0,
+    kd: float | np.ndarray | None = None,
+    child_kp: float | np.ndarray | None = None,
+    child_kd: float | np.ndarray | None = None,
+    transverse_stiffness: float = 100.0,
+    transverse_damping: float = 0.5,
+    progress: bool = False,
+) -> SimulationResult:
+    """Run the active-user scenario at assist fraction ``assist``.
+
+    Args:
+        params: Parameter set of plant, controller and the child's internal model, or its
+            source (a set's name or a `Subject`, see `parameter_set`).
+        assist: C in [0, 1]: 0 the child does everything, 1 the exoskeleton does.
+        gait: A `GaitTrajectory` (default: the paper's gait).
+        plant: ``"coupled"`` or ``"lumped"``.
+        braces: ``"rigid"`` (6D welds) or ``"compliant"`` (6D spring–dampers), coupled plant.
+        actuator: ``"ideal"`` (τ_exo = τ_ref) or ``"pid"`` (lag + torque PID).
+        actuator_model: Motor, gear and driver (default `ActuatorModel()`).
+        pid: Torque PID (default `TorquePID.imc` of the actuator, λ = 10 ms).
+        compliance: A `BraceCompliance` for compliant braces (default values in `compliant.py`).
+        misalignment: {joint: offset [m]} or ``"hip_frontal=0.02,…"``; needs compliant braces.
+        duration: Simulated time [s].
+        dt: RK4 step [s]; default 0.01 s, or the largest of 0.005, 0.0025, 0.002, 0.001, … s
+            that the actuator loop and the brace springs allow (RK4 stability). A given dt
+            beyond that limit is an error.
+        kp: Proportional gain(s) of the device's and the child's computed torque [1/s²].
+        kd: Derivative gain(s) [1/s]; default 2√kp.
+        child_kp: The child's proportional gain(s) [1/s²]; default ``kp``.
+        child_kd: The child's derivative gain(s) [1/s]; default 2√child_kp.
+        transverse_stiffness: Spring holding the device's passive hip transverse joint at 0
+            [N·m/rad].
+        transverse_damping: Its damper [N·m·s/rad].
+        progress: Show a progress bar.
+
+    Returns:
+        The run, with the passive run's columns (τ_exo the delivered torque, τ_child the child's,
+        τ_ref the actuators' reference).
+
+    Raises:
+        ParameterError: Bad assist, plant, braces, actuator, misalignment or step.
+        SimulationDivergedError: The state blew up.
+    """
+    from .misalignment import parse_misalignment
+
+    assist = check_assist(assist)
+    requested = dt
+    dt, duration = check_settings(plant, DEFAULT_DT if dt is None else dt, duration)
+    params = as_parameters(params)
+    if braces not in BRACES:
+        raise ParameterError("braces", braces, f"one of {', '.join(BRACES)}")
+    if actuator not in ACTUATORS:
+        raise ParameterError("actuator", actuator, f"one of {', '.join(ACTUATORS)}")
+    offsets = parse_misalignment(misalignment)
+    if any(offsets.values()) and (plant != "coupled" or braces != "compliant"):
+        raise ParameterError(
+            "misalignment",
+            misalignment,
+            "zero unless plant is coupled and braces compliant (rigid welds lock a misaligned "
+            "joint)",
+        )
+    if gait is None:
+        from .gait import GaitTrajectory
+
+        gait = GaitTrajectory.paper()
+
+    sim = LumpedPlant(params)
+    nv = sim.model.nv
+    idx = sim.index
+    # the controllers' internal model knows no motor inertia, whatever the plant has
+    internal = pin.Model(sim.model)
+    device_ctc = ComputedTorqueController(internal, kp, kd)
+    child_ctc = (
+        device_ctc
+        if child_kp is None and child_kd is None
+        else ComputedTorqueController(internal, kp if child_kp is None else child_kp, child_kd)
+    )
+    motor = np.zeros(nv, dtype=bool)
+    for s, _side in enumerate(SIDES):
+        for j, joint in enumerate(JOINTS):
+            motor[idx[5 * s + j]] = joint in ACTUATED
+    n_motor = int(motor.sum())
+    idle = ~motor
+
+    act_model = actuator_model or ActuatorModel()
+    bank = None
+    if actuator == "pid":
+        bank = ActuatorBank(n_motor, act_model, pid or TorquePID.imc(act_model))
+        rate = bank.fastest_rate()
+        dt = _step(dt, requested, 2.5 / rate, f"the actuator loop (fastest rate {rate:.3g}/s)")
+
+    if plant == "coupled":
+        target = make_plant(params, plant, braces, compliance, offsets)
+        if braces == "compliant":
+            dt = _step(dt, requested, target.max_stable_dt(), "these brace stiffnesses")
+    else:
+        target = sim
+    coupled = target if target.coupled else None
+    model = target.model
+    ex, cx = joint_maps(idx, target)
+    diverged = divergence_handler(target.index, target.child_index)
+    if act_model.rotor_inertia:
+        model.armature[ex[motor]] += act_model.reflected_inertia
+    tau_full = np.zeros(model.nv)
+    n = int(round(duration / dt))
+    qd, vd, ad = desired_grid(gait, idx, n, dt, nv)
+    for name, value in (
+        ("transverse_stiffness", transverse_stiffness),
+        ("transverse_damping", transverse_damping),
+    ):
+        if not (np.isfinite(value) and value >= 0.0):
+            raise ParameterError(name, value, "a non-negative number")
+
+    def f(q, v, s, j):
+        qe, ve = q[ex], v[ex]
+        tau_ref = assist * device_ctc(qe, ve, qd[j], vd[j], ad[j])
+        tau_ref[idle] = 0.0
+        tau_exo = -transverse_stiffness * qe - transverse_damping * ve
+        tau_exo[motor] = 0.0
+        if bank is None:
+            tau_exo[motor] = tau_ref[motor]
+            sdot = None
+        else:
+            tau_exo[motor] = bank.torque(s)
+            sdot = bank.derivative(s, tau_ref[motor])
+        tau_child = child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j]) - tau_exo
+        if coupled is None:
+            a = sim.acceleration(q, v, tau_exo + tau_child)
+        else:
+            tau_full[ex] = tau_exo
+            tau_full[cx] = tau_child
+            a = coupled.acceleration(q, v, tau_full)
+        return a, sdot, (tau_exo, tau_child, tau_ref)
+
+    log = RunLog(n, nv)
+
+    def record(k, q, v, _s, a, out):
+        log.q[k], log.v[k], log.a[k] = q[ex], v[ex], a[ex]
+        log.tau_exo[k], log.tau_child[k], log.tau_ref[k] = out
+        if coupled is not None:
+            log.q_child[k], log.v_child[k] = q[cx], v[cx]
+            log.wrenches[k] = coupled.brace_wrenches()
+
+    q0 = np.zeros(model.nv)
+    s0 = None if bank is None else np.zeros(bank.state_size)
+    label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if coupled is not None else "")
+    rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, progress=progress, desc=label)
+    metadata = {
+        "scenario": "active",
+        "assist": assist,
+        "parameter_set": params.name,
+        "subject": asdict(params.subject) if params.subject else None,
+        "plant": plant,
+        "braces": braces if coupled is not None else None,
+        "compliance": asdict(coupled.compliance) if hasattr(coupled, "compliance") else None,
+        "misalignment_m": offsets,
+        "actuator": actuator,
+        "actuator_model": asdict(act_model),
+        "pid": asdict(bank.pid) if bank else None,
+        "transverse_spring": [transverse_stiffness, transverse_damping],
+        "kp": device_ctc.kp.tolist(),
+        "kd": device_ctc.kd.tolist(),
+        "child_kp": child_ctc.kp.tolist(),
+        "child_kd": child_ctc.kd.tolist(),
+        "dt": dt,
+        "duration": duration,
+        "integrator": "rk4",
+        "seed": None,
+        "gait": getattr(gait, "description", "paper"),
+        "package_version": __version__,
+        "notes": list(params.notes),
+    }
+    return assemble_result(sim, log, (qd, vd, ad), metadata, coupled is not None)

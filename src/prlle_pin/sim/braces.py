@@ -1,0 +1,134 @@
+"""Rigid braces: the child's and the exoskeleton's trees welded at thigh, shank and foot.
+
+Each brace is a 6D weld (`pinocchio.RigidConstraintModel`, CONTACT_6D) between the child's brace
+frame and the exoskeleton's, solved with `pinocchio.constraintDynamics` and Baumgarte-stabilised.
+Three welds on one leg over-determine the child's five joints, so the split of the load among
+the braces is statically indeterminate; the proximal solver returns the minimum-norm brace
+wrenches that produce the constrained motion (Simscape's weld joints make a comparable choice).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.parameters import ModelParameters
+from ..model.urdf import build_urdf, load_pinocchio, tree_prefix
+from ..naming import BRACE_NAMES, JOINTS, SIDES
+
+#: (child frame, exoskeleton frame) of every brace, in SIDES × BRACE_NAMES order.
+BRACE_FRAMES = tuple(
+    (f"{tree_prefix(side, 'child')}{brace}_brace", f"{tree_prefix(side, 'exo')}{brace}_brace")
+    for side in SIDES
+    for brace in BRACE_NAMES
+)
+
+
+def coupled_model(params: ModelParameters) -> tuple[pin.Model, np.ndarray, np.ndarray]:
+    """The coupled Pinocchio model (gravity set) and its exoskeleton and child joint indices.
+
+    Returns:
+        The model, then the v-indices of the exoskeleton's and the child's joints, each in
+        SIDES × JOINTS order.
+    """
+    m = load_pinocchio(build_urdf(params, "coupled"))
+    m.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+    exo = np.array(
+        [m.idx_vs[m.getJointId(tree_prefix(s, "exo") + j)] for s in SIDES for j in JOINTS]
+    )
+    child = np.array(
+        [m.idx_vs[m.getJointId(tree_prefix(s, "child") + j)] for s in SIDES for j in JOINTS]
+    )
+    return m, exo, child
+
+
+class CoupledPlant:
+    """Child and exoskeleton trees of both legs joined by rigid braces (20 joints).
+
+    Args:
+        params: Parameter set.
+        baumgarte_kp: Position gain of the constraint stabilisation [1/s²].
+        baumgarte_kd: Velocity gain of the constraint stabilisation [1/s].
+        mu: Proximal regularisation of the constraint solver.
+        max_iter: Proximal iterations per call.
+
+    Attributes:
+        model: The coupled `pinocchio.Model`.
+        index: Exoskeleton joint indices in SIDES × JOINTS order.
+        child_index: Child joint indices in the same order.
+    """
+
+    coupled = True
+
+    def __init__(
+        self,
+        params: ModelParameters,
+        baumgarte_kp: float = 400.0,
+        baumgarte_kd: float = 40.0,
+        mu: float = 1e-9,
+        max_iter: int = 30,
+    ) -> None:
+        self.params = params
+        self.model, self.index, self.child_index = coupled_model(params)
+        self.data = self.model.createData()
+        m = self.model
+        self.constraints = pin.StdVec_RigidConstraintModel()
+        for child_name, exo_name in BRACE_FRAMES:
+            child = m.frames[m.getFrameId(child_name)]
+            exo = m.frames[m.getFrameId(exo_name)]
+            cm = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D,
+                m,
+                child.parentJoint,
+                child.placement,
+                exo.parentJoint,
+                exo.placement,
+                pin.ReferenceFrame.LOCAL,
+            )
+            gains = cm.m_baumgarte_parameters
+            gains.Kp = float(baumgarte_kp)
+            gains.Kd = float(baumgarte_kd)
+            cm.setBaumgarteCorrectorParameters(gains)
+            self.constraints.append(cm)
+        self.constraint_data = pin.StdVec_RigidConstraintData()
+        for cm in self.constraints:
+            self.constraint_data.append(cm.createData())
+        pin.initConstraintDynamics(m, self.data, self.constraints, self.constraint_data)
+        self.settings = pin.ProximalSettings(1e-12, mu, max_iter)
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Constrained q̈ [rad/s²] for joint torques ``tau`` [N·m]."""
+        return pin.constraintDynamics(
+            self.model,
+            self.data,
+            q,
+            v,
+            tau,
+            self.constraints,
+            self.constraint_data,
+            self.settings,
+        )
+
+    def brace_wrenches(self) -> np.ndarray:
+        """Array (2, 3, 6): per side and brace, the weld's wrench (f [N], τ [N·m]) of the last call.
+
+        Expressed in the child's brace frame (x along the segment, y normal to it in the
+        sagittal plane), as Pinocchio reports the constraint force on the child side.
+        """
+        out = np.empty((len(SIDES), len(BRACE_NAMES), 6))
+        for k, cd in enumerate(self.constraint_data):
+            out[k // 3, k % 3] = cd.contact_force.vector
+        return out
+
+    def brace_errors(self, q: np.ndarray) -> np.ndarray:
+        """Pose error of every brace [m and rad, max norm of the 6D log], shape (6,)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        errors = []
+        for side in SIDES:
+            for brace in BRACE_NAMES:
+                a = self.data.oMf[
+                    self.model.getFrameId(f"{tree_prefix(side, 'child')}{brace}_brace")
+                ]
+                b = self.data.oMf[self.model.getFrameId(f"{tree_prefix(side, 'exo')}{brace}_brace")]
+                errors.append(float(np.max(np.abs(pin.log(a.inverse() * b).vector))))
+        return np.array(errors)

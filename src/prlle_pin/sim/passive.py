@@ -1,0 +1,158 @@
+"""Fixed-step RK4 (the paper's ode4) simulation of the passive scenario; returns `SimulationResult`.
+
+Each RK4 stage evaluates the controller and the plant at the stage's state and time, as the
+authors' Simulink model does (the controller is part of the continuous system). Both legs are
+integrated together in one Pinocchio model: the legs are independent (block-diagonal M), so one
+RNEA and one ABA call serve both legs, identical to one call per leg.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .._version import __version__
+from ..model.anthropometry import Subject
+from ..model.parameters import ModelParameters, as_parameters
+from ..naming import SIDES
+from .control import ComputedTorqueController
+from .engine import (
+    RunLog,
+    assemble_result,
+    check_settings,
+    desired_grid,
+    divergence_handler,
+    joint_maps,
+)
+from .integrate import rk4
+from .plant import LumpedPlant, make_plant
+from .result import SimulationResult
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """The paper's band-limited white-noise torque on one leg (Simulink's block, reproducible).
+
+    A zero-order-held Gaussian sequence of standard deviation ``std`` [N·m] (noise power
+    0.001 at sample time 0.1 s gives std √(0.001/0.1) = 0.1), switched on for start < t < stop
+    and scaled per joint.
+
+    Attributes:
+        start: Switch-on time [s].
+        stop: Switch-off time [s].
+        sample_time: Hold time of each noise sample [s].
+        std: Standard deviation of the unit signal [N·m].
+        scale: Per-joint factors (hip frontal, hip transverse, hip sagittal, knee, ankle).
+        side: The disturbed leg.
+        seed: Seed of the noise generator.
+    """
+
+    start: float = 15.0
+    stop: float = 20.0
+    sample_time: float = 0.1
+    std: float = 0.1
+    scale: tuple[float, ...] = (0.1, 1.0, 8.0, 8.0, 0.1)
+    side: str = "right"
+    seed: int = 23341
+
+    def torque(self, t: np.ndarray) -> np.ndarray:
+        """Disturbance torques (len(t), 5) [N·m] at times ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        index = np.floor(t / self.sample_time + 1e-9).astype(int)
+        noise = np.random.default_rng(self.seed).normal(0.0, self.std, int(index.max()) + 1)
+        gate = (t > self.start) & (t < self.stop)
+        return (noise[index] * gate)[:, None] * np.asarray(self.scale)[None, :]
+
+
+def simulate_passive(
+    params: ModelParameters | str | Subject,
+    *,
+    gait=None,
+    plant: str = "lumped",
+    duration: float = 30.0,
+    dt: float = 0.01,
+    kp: float | np.ndarray = 25.0,
+    kd: float | np.ndarray | None = None,
+    disturbance: Disturbance | None = None,
+    progress: bool = False,
+) -> SimulationResult:
+    """The passive-user scenario: the exoskeleton supplies every torque, the child none.
+
+    Args:
+        params: Parameter set of plant and controller, or its source (a set's name or a
+            `Subject`, see `parameter_set`).
+        gait: A `GaitTrajectory` (default: the paper's gait).
+        plant: ``"lumped"`` (the lumped model itself, the paper's Simulink model) or
+            ``"coupled"`` (child and exoskeleton trees joined by rigid braces, the paper's
+            Simscape detailed model); the controller always uses the lumped model.
+        duration: Simulated time [s].
+        dt: RK4 step [s].
+        kp: Proportional gain(s) of the computed torque controller [1/s²].
+        kd: Derivative gain(s) [1/s]; default 2√kp.
+        disturbance: Optional torque disturbance (see `Disturbance`).
+        progress: Show a progress bar.
+
+    Returns:
+        One row per step from t = 0 to ``duration``, q(0) = 0, q̇(0) = 0.
+
+    Raises:
+        ParameterError: Unknown plant, non-positive dt or duration.
+        SimulationDivergedError: The state blew up (time, leg and joint named).
+    """
+    dt, duration = check_settings(plant, dt, duration)
+    params = as_parameters(params)
+    if gait is None:
+        from .gait import GaitTrajectory
+
+        gait = GaitTrajectory.paper()
+    sim = LumpedPlant(params)
+    ctc = ComputedTorqueController(sim.model, kp, kd)
+    n = int(round(duration / dt))
+    nv = sim.model.nv
+    idx = sim.index
+    qd, vd, ad = desired_grid(gait, idx, n, dt, nv)
+    dist = np.zeros_like(qd)
+    if disturbance is not None:
+        side_index = SIDES.index(disturbance.side)
+        grid = np.arange(2 * n + 1) * (dt / 2.0)
+        dist[:, idx[5 * side_index : 5 * side_index + 5]] = disturbance.torque(grid)
+
+    log = RunLog(n, nv)
+    target = sim if plant == "lumped" else make_plant(params, plant, "rigid")
+    # exoskeleton joint j of the lumped model order lives at ex[j] of the plant's model
+    ex, cx = joint_maps(idx, target)
+    tau_full = np.zeros(target.model.nv)
+
+    def f(x, xv, _s, j):
+        tau = ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) + dist[j]
+        tau_full[ex] = tau
+        return target.acceleration(x, xv, tau_full), None, tau
+
+    def record(k, x, xv, _s, a, tau):
+        log.q[k], log.v[k], log.a[k], log.tau_exo[k] = x[ex], xv[ex], a[ex], tau
+        if target.coupled:
+            log.q_child[k], log.v_child[k] = x[cx], xv[cx]
+            log.wrenches[k] = target.brace_wrenches()
+
+    q0 = np.zeros(target.model.nv)
+    diverged = divergence_handler(target.index, target.child_index)
+    rk4(f, q0, q0.copy(), None, n, dt, record, diverged, progress=progress, desc=f"passive/{plant}")
+    log.tau_ref[:] = log.tau_exo
+    metadata = {
+        "scenario": "passive",
+        "parameter_set": params.name,
+        "subject": asdict(params.subject) if params.subject else None,
+        "plant": plant,
+        "kp": ctc.kp.tolist(),
+        "kd": ctc.kd.tolist(),
+        "dt": dt,
+        "duration": duration,
+        "integrator": "rk4",
+        "disturbance": asdict(disturbance) if disturbance else None,
+        "seed": disturbance.seed if disturbance else None,
+        "gait": getattr(gait, "description", "paper"),
+        "package_version": __version__,
+        "notes": list(params.notes),
+    }
+    return assemble_result(sim, log, (qd, vd, ad), metadata, target.coupled)

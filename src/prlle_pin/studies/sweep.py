@@ -1,0 +1,146 @@
+"""Sweeps: many runs (children × assist levels × settings), in this process, a pool, or on Dask.
+
+A run is a `RunSpec` (a name, the scenario, the parameter source by name or `Subject`, and the
+keyword arguments of `simulate_passive` or `simulate_active`); `run_specs` executes a list of
+them and returns their results in order. Local and sequential by default; ``workers > 1`` uses a
+process pool on this machine; ``scheduler="dask"`` starts a local Dask cluster and
+``scheduler="tcp://host:port"`` uses a running one (the optional ``dist`` extra,
+``pip install 'prlle-pin[dist]'``), for when one machine is not enough.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+from tqdm import tqdm
+
+from ..errors import InertiaRepairWarning, ParameterError, PrlleError
+from ..model.anthropometry import Subject
+from ..sim.result import SimulationResult
+
+SCENARIOS = ("passive", "active")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One simulation of a sweep.
+
+    Attributes:
+        name: A unique label (also the result's directory name).
+        scenario: ``"passive"`` or ``"active"``.
+        source: A parameter-set name (``"plle-sim"``, ``"boy10"``, …) or a `Subject`.
+        kwargs: Keyword arguments of the scenario's function (``assist`` for active runs).
+    """
+
+    name: str
+    scenario: str
+    source: str | Subject
+    kwargs: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.scenario not in SCENARIOS:
+            raise ParameterError("scenario", self.scenario, f"one of {', '.join(SCENARIOS)}")
+
+
+def run_spec(spec: RunSpec) -> tuple[SimulationResult, float]:
+    """Run one spec; return its result and its wall time [s]. Picklable, for pools and Dask."""
+    from ..model.parameters import parameter_set
+
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter(
+            "ignore", InertiaRepairWarning
+        )  # the published sets' link-1 repair note
+        params = parameter_set(spec.source)
+    if spec.scenario == "passive":
+        from ..sim.passive import simulate_passive
+
+        result = simulate_passive(params, **spec.kwargs)
+    else:
+        from ..sim.active import simulate_active
+
+        kwargs = dict(spec.kwargs)
+        result = simulate_active(params, kwargs.pop("assist"), **kwargs)
+    result.metadata["run"] = spec.name
+    return result, time.perf_counter() - start
+
+
+def run_specs(
+    specs: Sequence[RunSpec],
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = False,
+    on_result: Callable[[RunSpec, SimulationResult, float], None] | None = None,
+) -> list[tuple[SimulationResult, float]]:
+    """Run every spec; results (with wall times [s]) in the order of ``specs``.
+
+    Args:
+        specs: The runs.
+        workers: Processes on this machine (1: in this process).
+        scheduler: None (local), ``"dask"`` (a local Dask cluster of ``workers`` processes) or
+            a Dask scheduler address ``"tcp://host:port"``.
+        progress: Show a progress bar over the runs.
+        on_result: Called with each finished run (e.g. to save it), in completion order.
+    """
+    names = [s.name for s in specs]
+    if len(set(names)) != len(names):
+        raise ParameterError("specs", names, "unique run names")
+    if workers < 1:
+        raise ParameterError("workers", workers, "a positive number of processes")
+    bar = tqdm(total=len(specs), disable=not progress, desc="runs", unit="run")
+    results: list = [None] * len(specs)
+
+    def finished(i: int, outcome: tuple[SimulationResult, float]) -> None:
+        results[i] = outcome
+        if on_result is not None:
+            on_result(specs[i], *outcome)
+        bar.set_postfix_str(specs[i].name, refresh=False)
+        bar.update()
+
+    try:
+        if scheduler is not None:
+            _run_dask(specs, workers, scheduler, finished)
+        elif workers == 1:
+            for i, spec in enumerate(specs):
+                finished(i, run_spec(spec))
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = {pool.submit(run_spec, spec): i for i, spec in enumerate(specs)}
+                from concurrent.futures import as_completed
+
+                for future in as_completed(futures):
+                    finished(futures[future], future.result())
+    finally:
+        bar.close()
+    return results
+
+
+def _run_dask(specs, workers: int, scheduler: str, finished) -> None:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ModuleNotFoundError as exc:
+        raise PrlleError(
+            "a Dask scheduler needs dask.distributed: pip install 'prlle-pin[dist]'"
+        ) from exc
+    if scheduler == "dask":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)
+        client = Client(cluster)
+    elif scheduler.startswith(("tcp://", "tls://", "ws://", "inproc://")):
+        cluster = None
+        client = Client(scheduler)
+    else:
+        raise ParameterError("scheduler", scheduler, "dask or a scheduler address tcp://host:port")
+    try:
+        futures = client.map(run_spec, list(specs), pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        for future in as_completed(futures):
+            finished(index[future.key], future.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
