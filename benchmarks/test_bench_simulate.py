@@ -12,7 +12,8 @@ import pytest
 
 from prlle_pin import build_urdf, parameter_set
 from prlle_pin.sim.gait import GaitTrajectory
-from prlle_pin.sim.passive import LumpedPlant, simulate_passive
+from prlle_pin.sim.passive import simulate_passive
+from prlle_pin.sim.plant import LumpedPlant
 
 PAPER_RUN_S = 720.0
 
@@ -76,10 +77,9 @@ def test_bare_pinocchio_loop(benchmark):
 @pytest.mark.benchmark(group="passive-30s-lumped")
 def test_prlle_lumped_run(benchmark):
     result = benchmark(simulate_passive, PARAMS, duration=30.0, dt=0.01)
-    mean = benchmark.stats.stats.mean
-    print(
-        f"\n30-s passive run: {mean:.3f} s; speed-up over the paper's ~12-min run: {PAPER_RUN_S / mean:.0f}x"
-    )
+    if benchmark.stats:  # None under --benchmark-disable (each benchmark run once, as a test)
+        mean = benchmark.stats.stats.mean
+        print(f"\n30-s passive run: {mean:.3f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x")
     assert len(result.t) == 3001
 
 
@@ -120,10 +120,9 @@ def test_prlle_coupled_run(benchmark):
     result = benchmark.pedantic(
         simulate_passive, (PARAMS,), {"plant": "coupled", "duration": 30.0}, rounds=3, iterations=1
     )
-    mean = benchmark.stats.stats.mean
-    print(
-        f"\n30-s coupled passive run: {mean:.2f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x"
-    )
+    if benchmark.stats:
+        mean = benchmark.stats.stats.mean
+        print(f"\n30-s coupled run: {mean:.2f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x")
     assert (
         np.nanmax(np.abs(result.series["right.knee.q"] - result.series["right.knee.q_child"]))
         < 1e-6

@@ -52,6 +52,7 @@ def test_notebook_is_stored_without_outputs(path):
     assert not dirty, f"{path.name}: code cells {dirty} have outputs; clear them before committing"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_runs_without_errors(path, tmp_path):
     """Every code cell of the notebook executes in a fresh kernel of this interpreter without an error output."""

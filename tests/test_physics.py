@@ -225,6 +225,7 @@ def test_energy_conserved_pinocchio(case: tuple[str, str], q0, v0) -> None:
     assert relative_energy_drift("pinocchio", case, q0, v0) < ENERGY_RTOL
 
 
+@pytest.mark.slow
 @settings(max_examples=3, deadline=None, derandomize=True)
 @given(case=cases, q0=vectors(ENERGY_Q, (3, N)), v0=vectors(ENERGY_V, (3, N)))
 def test_energy_conserved_dh(case: tuple[str, str], q0, v0) -> None:

@@ -24,6 +24,7 @@ def _table5_ours(outcome):
     return [row[3:] for row in outcome.tables["table5"].rows if row[2] == "ours"]
 
 
+@pytest.mark.slow
 def test_every_planned_run_is_saved_and_reloads(quick):
     """results/ holds one loadable SimulationResult per planned run."""
     out, outcome = quick
@@ -33,6 +34,7 @@ def test_every_planned_run_is_saved_and_reloads(quick):
     assert back.metadata["assist"] == 0.3 and back.metadata["run"] == "active-boy10-C0.3"
 
 
+@pytest.mark.slow
 def test_report_numbers_come_from_the_saved_runs(quick):
     """Table 5's "ours" cells equal the RMS errors recomputed from the saved timeseries."""
     out, outcome = quick
@@ -45,6 +47,7 @@ def test_report_numbers_come_from_the_saved_runs(quick):
     assert f"{expected[2]:.4f}" in md
 
 
+@pytest.mark.slow
 def test_report_has_every_table_figure_and_erratum(quick):
     """report.md names Tables 5–9, links existing figures, and lists errata 1–9."""
     out, _ = quick
@@ -59,6 +62,7 @@ def test_report_has_every_table_figure_and_erratum(quick):
         assert re.search(rf"^- {n} \(", md, flags=re.M)
 
 
+@pytest.mark.slow
 def test_html_report_is_self_contained(quick):
     """report.html embeds every figure as a data URI and loads nothing from elsewhere."""
     out, _ = quick
@@ -69,23 +73,22 @@ def test_html_report_is_self_contained(quick):
     assert page.count("<table>") >= 7
 
 
-def test_changing_a_controller_gain_changes_the_report(quick, tmp_path):
-    """With K_p = 16 instead of 25 the passive Table 5 numbers of the report change."""
-    _, base = quick
-    other = reproduce(tmp_path, Settings(quick=True, kp=16.0, parts=("passive",)))
-    ours, theirs = np.array(_table5_ours(base)), np.array(_table5_ours(other))
-    assert ours.shape == theirs.shape
-    assert np.all(np.abs(ours - theirs) > 1e-4)
-    assert "K_p = 16" in (tmp_path / "report.md").read_text()
-
-
-def test_cli_reproduce_passive_part(tmp_path, capsys):
-    """`prlle reproduce --quick --parts passive` exits 0, prints the wall times and writes the report."""
-    code = main(["reproduce", "--quick", "--parts", "passive", "--out", str(tmp_path)])
+@pytest.mark.slow
+def test_cli_reproduce_with_another_gain_changes_the_report(quick, tmp_path, capsys):
+    """`prlle reproduce --quick --parts passive --kp 16` prints wall times and changes Table 5's numbers."""
+    out, _ = quick
+    code = main(["reproduce", "--quick", "--parts", "passive", "--kp", "16", "--out", str(tmp_path)])
     printed = capsys.readouterr().out
     assert code == 0
     assert re.search(r"passive:\s+\d+\.\d+ s", printed)
     assert (tmp_path / "report.html").is_file()
+    assert "K_p = 16" in (tmp_path / "report.md").read_text()
+    for run in ("passive-coupled-disturbed", "passive-lumped-undisturbed"):
+        ours = rms_tracking_error_deg(SimulationResult.load(out / "results" / run))
+        theirs = rms_tracking_error_deg(SimulationResult.load(tmp_path / "results" / run))
+        for side in ("right", "left"):
+            for j in ("hip_frontal", "hip_sagittal", "knee", "ankle"):
+                assert abs(ours[side][j] - theirs[side][j]) > 1e-4, (run, side, j)
 
 
 def test_cli_reproduce_rejects_an_unknown_part(capsys):
