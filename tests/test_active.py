@@ -251,7 +251,7 @@ def test_cli_simulate_active_with_several_levels(tmp_path, capsys):
     code = main(
         [
             "simulate", "active", "--subject", "boy10", "--assist", "0,0.3,0.6",
-            "--plant", "lumped", "--duration", "11", "--out", str(out),
+            "--plant", "lumped", "--duration", "11", "--settle", "1", "--out", str(out),
         ]
     )  # fmt: skip
     assert code == 0
@@ -272,7 +272,7 @@ def test_cli_single_level_writes_the_passive_layout(tmp_path):
     """One assist level writes timeseries.csv, metadata.json and metrics.json into --out itself."""
     out = tmp_path / "one"
     code = main(
-        ["simulate", "active", "--params", "plle-sim", "--assist", "0.3", "--duration", "2",
+        ["simulate", "active", "--params", "plle-sim", "--assist", "0.3", "--duration", "2", "--settle", "0",
          "--no-plots", "--out", str(out)]
     )  # fmt: skip
     assert code == 0

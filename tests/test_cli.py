@@ -141,7 +141,7 @@ def test_simulate_with_a_gait_csv_follows_that_gait(tmp_path):
     out = tmp_path / "run"
     code = main(
         ["simulate", "passive", "--params", "plle-sim", "--gait", str(path), "--gait-units",
-         "deg", "--duration", "4", "--no-plots", "--out", str(out)]
+         "deg", "--duration", "4", "--settle", "0", "--no-plots", "--out", str(out)]
     )  # fmt: skip
     assert code == 0
     run = SimulationResult.load(out)

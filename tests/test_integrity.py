@@ -48,7 +48,9 @@ def test_write_file_is_atomic_and_world_readable(tmp_path):
 @pytest.mark.parametrize("first_fmt", ["csv", "parquet"])
 @pytest.mark.parametrize("second_fmt", ["csv", "parquet"])
 @pytest.mark.parametrize("order", [(0, 1), (1, 0)])
-def test_second_save_into_a_folder_gives_the_second_run(tmp_path, two_runs, first_fmt, second_fmt, order):
+def test_second_save_into_a_folder_gives_the_second_run(
+    tmp_path, two_runs, first_fmt, second_fmt, order
+):
     """Saving two different runs into one folder, in either order and format, loads the second exactly."""
     first, second = (two_runs[i] for i in order)
     first.save(tmp_path / "run", fmt=first_fmt)
@@ -85,7 +87,17 @@ def test_a_failed_save_leaves_the_previous_run(tmp_path, two_runs):
 def test_multi_level_run_replaces_a_single_level_run(tmp_path):
     """`simulate active --assist 0,0.6` into a folder holding a one-level run leaves no stale timeseries."""
     out = tmp_path / "out"
-    base = ["simulate", "active", "--params", "plle-sim", "--duration", "2", "--no-plots"]
+    base = [
+        "simulate",
+        "active",
+        "--params",
+        "plle-sim",
+        "--duration",
+        "2",
+        "--settle",
+        "0",
+        "--no-plots",
+    ]
     assert main([*base, "--assist", "0.3", "--out", str(out)]) == 0
     assert (out / "timeseries.csv").is_file()
     assert main([*base, "--assist", "0,0.6", "--out", str(out)]) == 0

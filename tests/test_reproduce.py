@@ -77,7 +77,9 @@ def test_html_report_is_self_contained(quick):
 def test_cli_reproduce_with_another_gain_changes_the_report(quick, tmp_path, capsys):
     """`prlle reproduce --quick --parts passive --kp 16` prints wall times and changes Table 5's numbers."""
     out, _ = quick
-    code = main(["reproduce", "--quick", "--parts", "passive", "--kp", "16", "--out", str(tmp_path)])
+    code = main(
+        ["reproduce", "--quick", "--parts", "passive", "--kp", "16", "--out", str(tmp_path)]
+    )
     printed = capsys.readouterr().out
     assert code == 0
     assert re.search(r"passive:\s+\d+\.\d+ s", printed)

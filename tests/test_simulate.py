@@ -91,12 +91,14 @@ def test_bad_simulation_settings_are_named(kwargs, field):
 
 
 def test_divergence_names_time_leg_and_joint():
-    """An unstable run (huge gains for the step) stops with the time, leg and joint."""
+    """A run whose speeds blow up (a huge torque disturbance) stops with the time, leg and joint."""
+    kick = Disturbance(start=0.5, stop=2.0, std=1e7)
     with pytest.raises(
         SimulationDivergedError, match=r"t = .* s: (right|left) (\w+) speed"
     ) as info:
-        simulate_passive(params_for("paper"), duration=5.0, dt=0.05, kp=1e5)
-    assert info.value.joint in JOINTS
+        simulate_passive(params_for("paper"), duration=5.0, dt=0.01, disturbance=kick)
+    assert info.value.joint in JOINTS and info.value.side == "right"
+    assert 0.5 < info.value.t < 2.1
 
 
 def test_result_round_trip_keeps_every_column(passive, tmp_path):
@@ -136,7 +138,20 @@ def test_cli_simulate_passive_writes_result_metrics_and_figures(tmp_path):
     """`prlle simulate passive` writes timeseries.csv, metadata.json, metrics.json and Figure 6 PNGs."""
     out = tmp_path / "passive"
     assert (
-        main(["simulate", "passive", "--params", "plle-sim", "--duration", "2", "--out", str(out)])
+        main(
+            [
+                "simulate",
+                "passive",
+                "--params",
+                "plle-sim",
+                "--duration",
+                "2",
+                "--settle",
+                "0",
+                "--out",
+                str(out),
+            ]
+        )
         == 0
     )
     metrics = json.loads((out / "metrics.json").read_text())

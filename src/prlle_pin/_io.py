@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Callable, Iterator
@@ -135,3 +136,26 @@ def replace_folder(path: str | os.PathLike, *, owned: Callable[[Path], bool]) ->
             shutil.rmtree(trash, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+#: What a name that becomes a file or folder name may hold.
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}")
+
+
+def safe_name(name: object, field: str) -> str:
+    """``name`` if it is safe as one file or folder name, else a ParameterError naming ``field``.
+
+    Safe: 1–64 characters of letters, digits, ``.``, ``_``, ``+`` and ``-``, starting with a
+    letter or digit (so no path separators, no ``..``, no hidden or absolute paths).
+    """
+    from .errors import ParameterError
+
+    if not isinstance(name, str) or not SAFE_NAME.fullmatch(name) or ".." in name:
+        shown = name if not isinstance(name, str) or len(name) <= 40 else f"{name[:40]}…"
+        raise ParameterError(
+            field,
+            shown,
+            "1–64 letters, digits, '.', '_', '+' or '-', starting with a letter or digit "
+            "(it becomes a folder name)",
+        )
+    return name

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
+import signal
 import sys
+import threading
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -180,8 +183,8 @@ def _vector(text: str | None, name: str, n: int = 5) -> np.ndarray | None:
         values = np.array([float(x) for x in text.split(",")])
     except ValueError:
         raise ParameterError(name, text, f"{n} comma-separated numbers") from None
-    if values.shape != (n,):
-        raise ParameterError(name, text, f"{n} comma-separated numbers")
+    if values.shape != (n,) or not np.all(np.isfinite(values)):
+        raise ParameterError(name, text, f"{n} comma-separated finite numbers")
     return values
 
 
@@ -244,16 +247,57 @@ def _gait(args: argparse.Namespace):
     )
 
 
+def check_out(path: str | os.PathLike, what: str = "--out") -> Path:
+    """An output folder that can be written, checked before any run.
+
+    Raises:
+        ParameterError: The path is a file, a name in it is too long, or its nearest
+            existing folder cannot be written.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(what, str(out), "a folder (this path is a file)")
+    for part in out.parts:
+        if len(os.fsencode(part)) > 255:
+            raise ParameterError(what, f"{part[:40]}…", "folder names of at most 255 bytes")
+    existing = out
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ParameterError(what, str(out), f"a path inside a folder ({existing} is a file)")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ParameterError(what, str(out), f"a folder you can write ({existing} is not)")
+    return out
+
+
+def _window(args: argparse.Namespace, duration: float, period: float) -> tuple[float, tuple]:
+    """The metrics window of a run, checked before it starts; warnings go to stderr."""
+    from ..results.metrics import metrics_window
+
+    settle, warnings_ = metrics_window(duration, period, args.settle)
+    for text in warnings_:
+        print(f"prlle {args.command}: warning: {text}", file=sys.stderr)
+    return settle, warnings_
+
+
+def _unchanged(out: Path) -> str:
+    return f"nothing was written; {out} is as it was"
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from ..results.metrics import passive_metrics
     from ..results.plots import figure6
     from ..sim.passive import Disturbance, simulate_passive
 
+    out = check_out(args.out)
+    args.kept = _unchanged(out)
     params = _source(args)
+    gait = _gait(args)
+    settle, notes = _window(args, args.duration, gait.period)
     disturbance = Disturbance(seed=args.seed) if args.disturbance else None
     result = simulate_passive(
         params,
-        gait=_gait(args),
+        gait=gait,
         plant=args.plant,
         duration=args.duration,
         dt=args.dt,
@@ -262,8 +306,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         disturbance=disturbance,
         progress=sys.stderr.isatty(),
     )
-    out = Path(args.out)
-    metrics = passive_metrics(result)
+    metrics = passive_metrics(result, settle, notes)
     with replace_folder(out, owned=owned_by_simulate) as tmp:
         result.write_into(tmp, fmt=args.format)
         write_file(tmp / "metrics.json", to_json(metrics.to_json()))
@@ -286,6 +329,8 @@ def _assist_levels(text: str) -> list[float]:
             levels.append(check_assist(part.strip()))
     if not levels:
         raise ParameterError("assist", text, "one or more fractions in [0, 1], e.g. 0,0.3,0.6")
+    if len(set(levels)) != len(levels):
+        raise ParameterError("assist", text, "each level once (a repeated level would overwrite)")
     return levels
 
 
@@ -297,6 +342,8 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     from ..sim.compliant import BraceCompliance
     from ..sim.misalignment import parse_misalignment
 
+    out = check_out(args.out)
+    args.kept = _unchanged(out)
     levels = _assist_levels(args.assist)
     offsets = parse_misalignment(args.misalignment)
     compliance = BraceCompliance(
@@ -308,6 +355,7 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     actuator_model = ActuatorModel(time_constant=args.time_constant)
     params = _source(args)
     gait = _gait(args)
+    settle, notes = _window(args, args.duration, gait.period)
     results = []
     for level in levels:
         result = simulate_active(
@@ -327,14 +375,13 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
             progress=sys.stderr.isatty(),
         )
         results.append(result)
-    out = Path(args.out)
     with replace_folder(out, owned=owned_by_simulate) as tmp:
         if len(results) == 1:
-            metrics = active_metrics(results[0], args.settle)
+            metrics = active_metrics(results[0], settle, notes)
             results[0].write_into(tmp, fmt=args.format)
             per_level = {level_key(levels[0]): metrics}
         else:
-            metrics = levels_metrics(results, args.settle)
+            metrics = levels_metrics(results, settle, notes)
             per_level = dict(metrics.levels)
             for result in results:
                 key = level_key(result.metadata["assist"])
@@ -359,12 +406,24 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    from ..results.metrics import level_key
-    from ..results.summary import plot_summary, read_children, summary_rows, write_summary
-    from ..sim.misalignment import parse_misalignment
-    from ..studies.sweep import RunSpec, run_specs
+def _check_fits(sources: list, progress: bool) -> None:
+    """Build every child's parameter set once, so a child the device cannot fit fails first."""
+    from tqdm import tqdm
 
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaRepairWarning)
+        for source in tqdm(sources, desc="fit checks", unit="child", disable=not progress):
+            parameter_set(source)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ..results.summary import plot_summary, read_children, summary_rows, write_summary
+    from ..sim.gait import GaitTrajectory
+    from ..sim.misalignment import parse_misalignment
+    from ..studies.sweep import sweep_children
+
+    out = check_out(args.out)
+    args.kept = _unchanged(out)
     levels = _assist_levels(args.assist)
     sources: list = [s.strip() for s in args.subjects.split(",") if s.strip()]
     valid = (*PUBLISHED_SETS, *PRESETS)
@@ -375,13 +434,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         sources += read_children(args.children)
     if not sources:
         raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
-    labels = [s if isinstance(s, str) else s.name for s in sources]
-    if len(set(labels)) != len(labels):
-        raise ParameterError("children", labels, "unique names")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InertiaRepairWarning)
-        for source in sources:  # a child the device cannot fit fails here, before any run
-            parameter_set(source)
+    settle, notes = _window(args, args.duration, GaitTrajectory.paper().period)
+    _check_fits(sources, progress=sys.stderr.isatty() or len(sources) > 100)
     kwargs = {
         "plant": args.plant,
         "braces": args.braces,
@@ -389,29 +443,24 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "misalignment": parse_misalignment(args.misalignment),
         "duration": args.duration,
     }
-    specs = [
-        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs})
-        for label, source in zip(labels, sources, strict=True)
-        for c in levels
-    ]
-    out = Path(args.out)
+    saved: list[str] = []
 
     def save(spec, result, _seconds):
         if args.save_runs:
             result.save(out / "runs" / spec.name)
+            saved.append(spec.name)
+            args.kept = f"{len(saved)} finished runs kept under {out / 'runs'}; no summary written"
 
-    outcomes = run_specs(
-        specs,
+    runs = sweep_children(
+        sources,
+        levels,
+        kwargs,
         workers=args.workers,
         scheduler=args.scheduler,
         progress=sys.stderr.isatty(),
         on_result=save,
     )
-    runs = {
-        label: [outcomes[i * len(levels) + k][0] for k in range(len(levels))]
-        for i, label in enumerate(labels)
-    }
-    rows = summary_rows(runs, args.settle)
+    rows = summary_rows(runs, settle)
     write_summary(rows, out / "summary.csv")
     if not args.no_plots:
         plot_summary(rows, out / "summary.png")
@@ -427,10 +476,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..studies.reproduce import Settings, reproduce
 
+    out = check_out(args.out)
+    args.kept = _unchanged(out)
     parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
-    for part in parts:
-        if part not in ("passive", "active"):
-            raise ParameterError("parts", args.parts, "passive, active or passive,active")
+    if not parts or any(part not in ("passive", "active") for part in parts):
+        raise ParameterError("parts", args.parts, "passive, active or passive,active")
     settings = Settings(
         quick=args.quick,
         kp=args.kp,
@@ -525,6 +575,38 @@ def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_he
     p.add_argument("--out", required=True, help="output directory")
 
 
+SETTLE_HELP = (
+    "metrics use t ≥ settle [s] (default: after the first gait cycle; the window must hold "
+    "a whole cycle)"
+)
+#: Options that take comma-separated numbers, which may start with a minus sign.
+LIST_OPTIONS = ("--q", "--v", "--a", "--assist", "--misalignment")
+_NUMBER_LIST = re.compile(r"-[0-9.]")
+
+
+def _join_negative_lists(argv: Sequence[str]) -> list[str]:
+    """``--q -0.5,0,…`` → ``--q=-0.5,0,…``, so argparse does not take the value for an option."""
+    out: list[str] = []
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        if args[i] in LIST_OPTIONS and i + 1 < len(args) and _NUMBER_LIST.match(args[i + 1]):
+            out.append(f"{args[i]}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(args[i])
+        i += 1
+    return out
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that every temporary file is removed."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``prlle`` argument parser."""
     parser = _Parser(prog="prlle", description=__doc__)
@@ -567,6 +649,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=23341, help="seed of the disturbance")
     _add_run_options(p, dt_default=0.01, dt_help="RK4 step [s]")
+    p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
     p.set_defaults(func=_cmd_simulate)
 
     p = scenarios.add_parser(
@@ -578,7 +661,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--plant", choices=PLANTS, default="coupled", help="default coupled")
     p.add_argument(
-        "--braces", choices=BRACES, default="rigid", help="rigid (6D welds) or compliant"
+        "--braces", choices=BRACES, default=None, help="rigid (6D welds, default) or compliant"
     )
     p.add_argument(
         "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
@@ -594,9 +677,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
     p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
     _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
-    p.add_argument(
-        "--settle", type=float, default=10.0, help="metrics use t ≥ settle [s] (after start-up)"
-    )
+    p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
     p.set_defaults(func=_cmd_simulate_active)
 
     p = sub.add_parser(
@@ -611,14 +692,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--assist", default="0,0.3,0.6", help="assist fractions (default 0,0.3,0.6)")
     p.add_argument("--plant", choices=PLANTS, default="coupled", help="default coupled")
     p.add_argument(
-        "--braces", choices=BRACES, default="rigid", help="rigid (6D welds) or compliant"
+        "--braces", choices=BRACES, default=None, help="rigid (6D welds, default) or compliant"
     )
     p.add_argument(
         "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
     )
     p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
     p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
-    p.add_argument("--settle", type=float, default=10.0, help="metrics use t ≥ settle [s]")
+    p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
     p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")
@@ -651,11 +732,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status."""
+    """Run the command line; return the exit status.
+
+    0 success; 2 bad input (one line naming the field, the value and what is allowed); 3 a
+    missing optional dependency (the line names the extra to install); 130 Ctrl-C and 143
+    SIGTERM (one line saying what was kept); 1 an operating-system error.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_lists(sys.argv[1:] if argv is None else argv))
+    args.kept = "nothing was written"
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args.func(args) or 0)
+    except Terminated:
+        print(f"prlle {args.command}: stopped by SIGTERM; {args.kept}", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print(f"prlle {args.command}: interrupted (Ctrl-C); {args.kept}", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # e.g. `prlle info | head`: the reader has gone, not an error
         sys.stderr = open(os.devnull, "w")  # noqa: SIM115
         return 0
@@ -668,6 +764,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

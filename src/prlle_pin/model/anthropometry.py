@@ -9,6 +9,7 @@ de Leva (1996) by sex; preset masses from the CDC 2000 BMI-for-age 50th percenti
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,10 @@ ANKLE_HEIGHT_FRACTION = 0.039
 AGE_RANGE = (4.0, 18.0)
 HEIGHT_RANGE = (0.5, 2.2)
 MASS_RANGE = (8.0, 150.0)
+#: Plausible body mass index [kg/m²] for children the growth charts describe: the CDC 2000
+#: BMI-for-age curves for ages 4–18 span about 13–32 kg/m² from the 3rd to 1.2 × the 95th
+#: percentile; a wider band is accepted, beyond it the numbers are a typing error.
+BMI_RANGE = (10.0, 40.0)
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,17 @@ class Subject:
             raise ParameterError("sex", self.sex, f"one of {', '.join(SEXES)}")
         _in_range("height", self.height, HEIGHT_RANGE, "m")
         _in_range("mass", self.mass, MASS_RANGE, "kg")
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ParameterError("name", self.name, "a non-empty text label")
+        bmi = self.mass / self.height**2
+        if not BMI_RANGE[0] <= bmi <= BMI_RANGE[1]:
+            raise ParameterError(
+                "mass",
+                self.mass,
+                f"a body mass index in [{BMI_RANGE[0]:g}, {BMI_RANGE[1]:g}] kg/m² at height "
+                f"{self.height:g} m, i.e. {BMI_RANGE[0] * self.height**2:.1f}–"
+                f"{BMI_RANGE[1] * self.height**2:.1f} kg (this child's BMI is {bmi:.1f})",
+            )
 
     @classmethod
     def preset(cls, name: str) -> Subject:
@@ -144,11 +160,8 @@ class Subject:
 
 def _in_range(field: str, value: float, bounds: tuple[float, float], unit: str) -> None:
     low, high = bounds
-    try:
-        ok = low <= float(value) <= high
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
+    is_number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if not (is_number and low <= float(value) <= high):
         raise ParameterError(field, value, f"a number in [{low:g}, {high:g}] {unit}")
 
 

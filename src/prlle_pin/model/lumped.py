@@ -13,13 +13,22 @@ import pinocchio as pin
 
 from ..errors import ParameterError
 from ..naming import JOINTS, SIDES
-from .parameters import ModelParameters
+from .parameters import ModelParameters, as_parameters
 from .urdf import build_urdf, load_pinocchio, tree_prefix
 
 
-def _vec(x) -> np.ndarray:
-    """A float vector from any sequence (arrays pass through without a copy)."""
-    return np.asarray(x, dtype=float)
+def _vec(x, name: str = "q", n: int = len(JOINTS)) -> np.ndarray:
+    """A float vector of ``n`` finite values from any sequence, or a ParameterError naming it."""
+    try:
+        v = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, x, f"{n} numbers, one per joint ({', '.join(JOINTS)})") from None
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        shown = x if v.size <= 10 else f"an array of shape {v.shape}"
+        raise ParameterError(
+            name, shown, f"{n} finite numbers, one per joint ({', '.join(JOINTS)})"
+        )
+    return v
 
 
 def reduced_leg_model(full: pin.Model, side: str, tree: str = "lumped") -> pin.Model:
@@ -47,7 +56,8 @@ class LumpedLeg:
         side: The side.
     """
 
-    def __init__(self, params: ModelParameters, side: str) -> None:
+    def __init__(self, params: ModelParameters | str, side: str) -> None:
+        params = as_parameters(params)
         if side not in SIDES:
             raise ParameterError("side", side, f"one of {', '.join(SIDES)}")
         self.side = side
@@ -72,46 +82,46 @@ class LumpedLeg:
         """M(q) [kg·m²], symmetric, by CRBA."""
         try:
             return pin.crba(self.model, self.data, q)
-        except TypeError:  # a list or tuple: convert once
+        except (TypeError, ValueError, RuntimeError):  # a list, or a bad size: check once
             return pin.crba(self.model, self.data, _vec(q))
 
     def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """C(q, q̇) [N·m·s] with Ṁ − 2C skew-symmetric (Christoffel form)."""
         try:
             return pin.computeCoriolisMatrix(self.model, self.data, q, v)
-        except TypeError:  # a list or tuple: convert once
-            return pin.computeCoriolisMatrix(self.model, self.data, _vec(q), _vec(v))
+        except (TypeError, ValueError, RuntimeError):  # a list, or a bad size: check once
+            return pin.computeCoriolisMatrix(self.model, self.data, _vec(q), _vec(v, "v"))
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """G(q) [N·m]."""
         try:
             return pin.computeGeneralizedGravity(self.model, self.data, q)
-        except TypeError:  # a list or tuple: convert once
+        except (TypeError, ValueError, RuntimeError):  # a list, or a bad size: check once
             return pin.computeGeneralizedGravity(self.model, self.data, _vec(q))
 
     def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """C(q, q̇) q̇ + G(q) [N·m]."""
         try:
             return pin.nonLinearEffects(self.model, self.data, q, v)
-        except TypeError:  # a list or tuple: convert once
-            return pin.nonLinearEffects(self.model, self.data, _vec(q), _vec(v))
+        except (TypeError, ValueError, RuntimeError):  # a list, or a bad size: check once
+            return pin.nonLinearEffects(self.model, self.data, _vec(q), _vec(v, "v"))
 
     def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """τ = M q̈ + C q̇ + G [N·m] by RNEA."""
         try:
             return pin.rnea(self.model, self.data, q, v, a)
-        except TypeError:  # a list or tuple: convert once
-            return pin.rnea(self.model, self.data, _vec(q), _vec(v), _vec(a))
+        except (TypeError, ValueError, RuntimeError):  # a list, or a bad size: check once
+            return pin.rnea(self.model, self.data, _vec(q), _vec(v, "v"), _vec(a, "a"))
 
     def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q̈ = M⁻¹(τ − C q̇ − G) [rad/s²] by ABA."""
         try:
             return pin.aba(self.model, self.data, q, v, tau)
-        except TypeError:  # a list or tuple: convert once
-            return pin.aba(self.model, self.data, _vec(q), _vec(v), _vec(tau))
+        except (TypeError, ValueError, RuntimeError):  # a list, or a bad size: check once
+            return pin.aba(self.model, self.data, _vec(q), _vec(v, "v"), _vec(tau, "tau"))
 
     def foot_position(self, q: np.ndarray) -> np.ndarray:
         """The foot point (origin of D–H frame 5) in the leg's D–H base frame 0 [m]."""
-        pin.forwardKinematics(self.model, self.data, _vec(q))  # (a copy only for non-arrays)
+        pin.forwardKinematics(self.model, self.data, _vec(q))
         placement = pin.updateFramePlacement(self.model, self.data, self.foot_frame)
         return self._base_inv.act(placement.translation)

@@ -266,11 +266,13 @@ def parameter_set(source: str | Subject = "plle-sim", *, strict: bool = False) -
     """
     if isinstance(source, Subject):
         return _subject_set(source, strict)
+    valid = ", ".join((*PUBLISHED_SETS, *PRESETS))
+    if not isinstance(source, str):
+        raise ParameterError("params", source, f"one of {valid}, or a Subject")
     if source in PUBLISHED_SETS:
         return _published_set(source, strict)
     if source in PRESETS:
         return _subject_set(Subject.preset(source), strict)
-    valid = ", ".join((*PUBLISHED_SETS, *PRESETS))
     raise ParameterError("params", source, f"one of {valid}, or a Subject")
 
 

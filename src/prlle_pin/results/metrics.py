@@ -13,6 +13,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..naming import ACTUATED_JOINTS, BRACE_NAMES, JOINTS, SIDES, brace_column
 from ..sim.result import SimulationResult
 
@@ -127,6 +128,47 @@ def window(result: SimulationResult, start: float = 0.0) -> np.ndarray:
     """
     keep = result.t >= start
     return keep if np.any(keep) else np.ones_like(keep)
+
+
+def metrics_window(
+    duration: float, period: float, settle: float | None = None
+) -> tuple[float, tuple[str, ...]]:
+    """The start of the metrics window [s] of a run, checked to hold a whole gait cycle.
+
+    Args:
+        duration: The run's duration [s].
+        period: The gait cycle [s].
+        settle: Where the window starts [s]; None: after the first cycle (the start-up from
+            q = 0 is not walking).
+
+    Returns:
+        ``settle`` and the warnings to record: a window the user chose that holds less than
+        a cycle is accepted with a warning.
+
+    Raises:
+        ParameterError: The default window does not fit in the run (the message gives the
+            shortest duration that works), or a chosen one is empty.
+    """
+    if settle is None:
+        settle = float(period)
+        if duration - settle < period * (1.0 - 1e-9):
+            raise ParameterError(
+                "duration",
+                duration,
+                f"≥ {settle + period:g} s: the metrics window starts after the first gait "
+                f"cycle (t ≥ {settle:g} s) and must hold one whole cycle ({period:g} s); or "
+                "choose --settle",
+            )
+        return settle, ()
+    settle = float(settle)
+    if not (np.isfinite(settle) and 0.0 <= settle < duration):
+        raise ParameterError("settle", settle, f"a time in [0, {duration:g}) s, within the run")
+    if duration - settle < period * (1.0 - 1e-9):
+        return settle, (
+            f"the metrics window t ≥ {settle:g} s holds {duration - settle:g} s, less than one "
+            f"gait cycle ({period:g} s): peaks and RMS values do not cover a whole stride",
+        )
+    return settle, ()
 
 
 def _per_joint(values: np.ndarray, joints: Sequence[str] = JOINTS) -> dict[str, float]:

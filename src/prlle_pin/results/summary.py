@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..model.anthropometry import SEXES, Subject
 from ..naming import ACTUATED_JOINTS
-from .._io import save_figure, write_file
+from .._io import safe_name, save_figure, write_file
 from ..errors import ParameterError
 from .metrics import assist_comparison, level_key, peak_actuator_power, peak_brace_forces
 from ..sim.result import SimulationResult
@@ -19,17 +19,42 @@ from ..naming import BRACE_NAMES
 CHILD_COLUMNS = ("name", "age", "sex", "height", "mass")
 
 
+#: Most children one CSV may list (a larger population is several sweeps).
+MAX_CHILDREN = 100_000
+
+
 def read_children(path: str | Path) -> list[Subject]:
     """Children from a CSV with columns name, age, sex, height [m], mass [kg].
 
+    Headers are read as the gait CSVs are: case and surrounding spaces do not matter, a UTF-8
+    byte-order mark is skipped. Names become folder names, so they must be safe ones.
+
     Raises:
-        ParameterError: A missing column, or a cell that is not a valid value (the message
-            names the row and the field; `Subject` checks the ranges).
+        ParameterError: An unreadable or binary file, a missing column, a cell that is not a
+            valid value, an unsafe or repeated name, or more than `MAX_CHILDREN` rows (the
+            message names the line and the field; `Subject` checks the ranges).
     """
-    text = Path(path).read_text(encoding="utf-8")
+    source = Path(path)
+    try:
+        raw = source.read_bytes()
+    except OSError as exc:
+        raise ParameterError("children", str(source), f"a readable CSV file ({exc.strerror})") from None
+    if b"\x00" in raw:
+        raise ParameterError("children", str(source), "a text CSV file (this one is binary)")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            "children", str(source), f"UTF-8 text (byte {exc.start} is not)"
+        ) from None
     rows = [line for line in text.splitlines() if line.strip() and not line.startswith("#")]
+    if len(rows) - 1 > MAX_CHILDREN:
+        raise ParameterError(
+            "children", f"{len(rows) - 1} rows", f"at most {MAX_CHILDREN} children per sweep"
+        )
     reader = csv.DictReader(rows)
-    missing = [c for c in CHILD_COLUMNS if c not in (reader.fieldnames or [])]
+    reader.fieldnames = [f.strip().lower() for f in (reader.fieldnames or [])]
+    missing = [c for c in CHILD_COLUMNS if c not in reader.fieldnames]
     if missing:
         raise ParameterError(
             "children CSV columns",
@@ -37,6 +62,7 @@ def read_children(path: str | Path) -> list[Subject]:
             f"{', '.join(CHILD_COLUMNS)} (missing {', '.join(missing)})",
         )
     children = []
+    seen: set[str] = set()
     for number, row in enumerate(reader, start=2):
         try:
             age, height, mass = float(row["age"]), float(row["height"]), float(row["mass"])
@@ -44,12 +70,21 @@ def read_children(path: str | Path) -> list[Subject]:
             raise ParameterError(
                 f"children CSV line {number}", row, "numbers for age, height [m] and mass [kg]"
             ) from None
-        sex = (row["sex"] or "").strip()
+        sex = (row["sex"] or "").strip().lower()
         if sex not in SEXES:
             raise ParameterError(f"children CSV line {number} sex", sex, f"one of {SEXES}")
-        children.append(Subject(age, sex, height, mass, name=row["name"].strip()))
+        name = safe_name((row["name"] or "").strip(), f"children CSV line {number} name")
+        if name in seen:
+            raise ParameterError(f"children CSV line {number} name", name, "unique names")
+        seen.add(name)
+        try:
+            children.append(Subject(age, sex, height, mass, name=name))
+        except ParameterError as exc:
+            raise ParameterError(
+                f"children CSV line {number} {exc.field}", exc.value, exc.allowed
+            ) from None
     if not children:
-        raise ParameterError("children CSV", str(path), "at least one child")
+        raise ParameterError("children CSV", str(source), "at least one child")
     return children
 
 

@@ -40,6 +40,7 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
+from .gait import as_gait
 from .integrate import rk4
 from .plant import BRACES, LumpedPlant, make_plant
 from .result import SimulationResult
@@ -68,6 +69,8 @@ def _step(dt: float, requested: float | None, limit: float, why: str) -> float:
 
 def check_assist(value: float) -> float:
     """An assist fraction C in [0, 1], or a ParameterError naming it."""
+    if isinstance(value, bool):
+        raise ParameterError("assist", value, "a fraction in [0, 1]")
     try:
         c = float(value)
     except (TypeError, ValueError):
@@ -83,7 +86,7 @@ def simulate_active(
     *,
     gait=None,
     plant: str = "coupled",
-    braces: str = "rigid",
+    braces: str | None = None,
     actuator: str = "ideal",
     actuator_model: ActuatorModel | None = None,
     pid: TorquePID | None = None,
@@ -107,7 +110,8 @@ def simulate_active(
         assist: C in [0, 1]: 0 the child does everything, 1 the exoskeleton does.
         gait: A `GaitTrajectory` (default: the paper's gait).
         plant: ``"coupled"`` or ``"lumped"``.
-        braces: ``"rigid"`` (6D welds) or ``"compliant"`` (6D spring–dampers), coupled plant.
+        braces: ``"rigid"`` (6D welds, the default) or ``"compliant"`` (6D spring–dampers);
+            coupled plant only (None on the lumped plant).
         actuator: ``"ideal"`` (τ_exo = τ_ref) or ``"pid"`` (lag + torque PID).
         actuator_model: Motor, gear and driver (default `ActuatorModel()`).
         pid: Torque PID (default `TorquePID.imc` of the actuator, λ = 10 ms).
@@ -138,8 +142,16 @@ def simulate_active(
 
     assist = check_assist(assist)
     requested = dt
-    dt, duration = check_settings(plant, DEFAULT_DT if dt is None else dt, duration)
+    gait = as_gait(gait)
+    dt, duration = check_settings(
+        plant, DEFAULT_DT if dt is None else dt, duration, kp=kp, kd=kd, period=gait.period
+    )
     params = as_parameters(params)
+    if plant == "lumped" and braces is not None:
+        raise ParameterError(
+            "braces", braces, "none on the lumped plant (braces need --plant coupled)"
+        )
+    braces = "rigid" if braces is None else braces
     if braces not in BRACES:
         raise ParameterError("braces", braces, f"one of {', '.join(BRACES)}")
     if actuator not in ACTUATORS:
@@ -152,11 +164,6 @@ def simulate_active(
             "zero unless plant is coupled and braces compliant (rigid welds lock a misaligned "
             "joint)",
         )
-    if gait is None:
-        from .gait import GaitTrajectory
-
-        gait = GaitTrajectory.paper()
-
     sim = LumpedPlant(params)
     nv = sim.model.nv
     idx = sim.index

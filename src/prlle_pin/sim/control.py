@@ -9,7 +9,12 @@ from ..errors import ParameterError
 
 
 def _gains(value: float | np.ndarray, nv: int, name: str) -> np.ndarray:
-    gains = np.broadcast_to(np.asarray(value, dtype=float), (nv,)).copy()
+    try:
+        gains = np.broadcast_to(np.asarray(value, dtype=float), (nv,)).copy()
+    except (TypeError, ValueError):
+        raise ParameterError(
+            name, value, f"a finite gain, or {nv} of them (one per joint)"
+        ) from None
     if not np.all(np.isfinite(gains)) or np.any(gains < 0.0):
         raise ParameterError(name, value, f"non-negative finite gain(s), one or {nv} values")
     return gains

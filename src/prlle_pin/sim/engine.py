@@ -7,6 +7,8 @@ per-step log into a `SimulationResult` with the columns `naming` defines.
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from ..errors import ParameterError, SimulationDivergedError
@@ -17,22 +19,79 @@ from .integrate import MAX_SPEED
 from .plant import PLANTS, LumpedPlant
 from .result import SimulationResult
 
+#: A run's log and desired grid may take at most this much memory [bytes].
+MAX_RUN_BYTES = 4 * 2**30
+#: The step rule: RK4 follows the closed loop ë + K_d ė + K_p e = 0 accurately while
+#: dt·√K_p ≤ STEP_OMEGA_DT, and the gait while dt ≤ T / STEP_PER_CYCLE.
+STEP_OMEGA_DT = 0.5
+STEP_PER_CYCLE = 50
+
 
 def _check_positive(name: str, value: float) -> float:
-    try:
-        ok = float(value) > 0.0 and np.isfinite(float(value))
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
+    is_number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if not (is_number and np.isfinite(float(value)) and float(value) > 0.0):
         raise ParameterError(name, value, "a positive number of seconds")
     return float(value)
 
 
-def check_settings(plant: str, dt: float, duration: float) -> tuple[float, float]:
-    """Validate the plant name, dt [s] and duration [s] (ParameterError naming the field)."""
+def check_settings(
+    plant: str,
+    dt: float,
+    duration: float,
+    *,
+    kp: float | np.ndarray = 25.0,
+    kd: float | np.ndarray | None = None,
+    period: float | None = None,
+    columns: int = 200,
+) -> tuple[float, float]:
+    """Validate the plant name, the step dt [s] and the duration [s] of a run.
+
+    The step must follow the controller and the gait: dt·ω ≤ 0.5 for the fastest pole ω of
+    the closed loop s² + K_d s + K_p (√K_p at critical damping: RK4 then resolves its natural
+    frequency) and dt ≤ T/50 for a gait cycle of T [s]; 10 ms is accepted on a 1-s stride at
+    K_p = 25, K_d = 10. The run must have at least one step and fit in
+    `MAX_RUN_BYTES` of memory.
+
+    Raises:
+        ParameterError: Naming the field, the value and the allowed range.
+    """
     if plant not in PLANTS:
         raise ParameterError("plant", plant, f"one of {', '.join(PLANTS)}")
-    return _check_positive("dt", dt), _check_positive("duration", duration)
+    dt, duration = _check_positive("dt", dt), _check_positive("duration", duration)
+    try:
+        kp_max = float(np.max(np.asarray(kp, dtype=float)))
+        kd_max = 2.0 * np.sqrt(kp_max) if kd is None else float(np.max(np.asarray(kd, float)))
+    except (TypeError, ValueError):
+        raise ParameterError("kp", kp, "positive finite gain(s) [1/s²]") from None
+    # fastest pole of s² + K_d s + K_p: √K_p when damped critically or less, else ≈ K_d
+    disc = kd_max**2 - 4.0 * kp_max
+    omega = (kd_max + np.sqrt(disc)) / 2.0 if disc > 0.0 else np.sqrt(max(kp_max, 0.0))
+    limits = []
+    if np.isfinite(omega) and omega > 0.0:
+        rule = f"dt·ω ≤ {STEP_OMEGA_DT:g} for the controller's fastest pole ω = {omega:.4g}/s"
+        limits.append((STEP_OMEGA_DT / omega, rule))
+    if period is not None:
+        limits.append(
+            (period / STEP_PER_CYCLE, f"dt ≤ T/{STEP_PER_CYCLE} for a {period:g}-s cycle")
+        )
+    for limit, rule in limits:
+        if dt > limit * (1.0 + 1e-9):
+            raise ParameterError(
+                "dt", dt, f"≤ {limit:.4g} s ({rule}): a coarser step cannot follow"
+            )
+    if duration < dt:
+        raise ParameterError("duration", duration, f"at least one step, ≥ dt = {dt:g} s")
+    steps = int(round(duration / dt))
+    needed = (steps + 1) * columns * 8 * 2
+    if needed > MAX_RUN_BYTES:
+        raise ParameterError(
+            "duration",
+            duration,
+            f"a run that fits in memory: {steps:.3g} steps of {dt:g} s need about "
+            f"{needed / 2**30:.3g} GiB (at most {MAX_RUN_BYTES / 2**30:g} GiB; "
+            f"at most {MAX_RUN_BYTES / (columns * 16) * dt:.4g} s at this step)",
+        )
+    return dt, duration
 
 
 def desired_grid(gait, index: np.ndarray, n: int, dt: float, nv: int) -> tuple[np.ndarray, ...]:

@@ -29,6 +29,11 @@ MIRRORED_JOINTS = ("hip_sagittal", "knee", "ankle")
 REQUIRED_JOINTS = ("hip_frontal", "hip_sagittal", "knee", "ankle")
 #: Fewest samples of one cycle accepted from a file or array.
 MIN_SAMPLES = 8
+#: Most samples of one cycle a gait file may have (a denser file is to be resampled first).
+MAX_SAMPLES = 100_000
+#: Largest joint acceleration a gait may ask for [rad/s²]: children's knees reach a few hundred
+#: at fast walking; beyond this a file's noise has become accelerations no leg makes.
+MAX_ACCELERATION = 2000.0
 
 _MIRROR_SIGNS = np.array([-1.0 if j in MIRRORED_JOINTS else 1.0 for j in JOINTS])
 _UNITS = ("auto", "deg", "rad")
@@ -434,6 +439,11 @@ class GaitTrajectory:
         else:
             legs = {side: np.asarray(angles, dtype=float)}
         n = t.shape[0] if t.ndim == 1 else -1
+        if n > MAX_SAMPLES:
+            fail(
+                f"has {n} rows; at most {MAX_SAMPLES} samples of one cycle are read "
+                "(resample the file, e.g. to 100–1000 samples per cycle)"
+            )
         for s, q in legs.items():
             if t.ndim != 1 or q.shape != (n, len(JOINTS)):
                 raise ParameterError(
@@ -508,6 +518,17 @@ class GaitTrajectory:
         evaluators: dict[str, _Evaluator] = {
             s: _Spline(sp.x, sp.c, 0.0, ones) for s, sp in splines.items()
         }
+        probe = np.linspace(0.0, period, 4001)
+        for s, ev in evaluators.items():
+            accel = np.abs(ev(probe)[:, 2 * len(JOINTS) :])
+            peak = float(np.max(accel))
+            if peak > MAX_ACCELERATION:
+                j = int(np.argmax(np.max(accel, axis=0)))
+                fail(
+                    f"is too noisy for a gait: its {s} {JOINTS[j]} angles give a peak "
+                    f"acceleration of {peak:.3g} rad/s² (at most {MAX_ACCELERATION:g}); smooth "
+                    "or resample the file, or use --butterworth"
+                )
         if len(evaluators) == 1:
             sp = splines[side]
             evaluators[_other(side)] = _Spline(
@@ -735,3 +756,22 @@ def _is_number(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+#: Gaits known by name (the API and the command line accept these strings).
+GAIT_NAMES = ("paper",)
+
+
+def as_gait(gait: GaitTrajectory | str | None) -> GaitTrajectory:
+    """``gait`` itself, the paper's gait for None or ``"paper"``, or a ParameterError.
+
+    Args:
+        gait: A `GaitTrajectory`, a gait name (`GAIT_NAMES`) or None.
+    """
+    if isinstance(gait, GaitTrajectory):
+        return gait
+    if gait is None or gait == "paper":
+        return GaitTrajectory.paper()
+    raise ParameterError(
+        "gait", gait, f"a GaitTrajectory or one of the names {', '.join(GAIT_NAMES)}"
+    )

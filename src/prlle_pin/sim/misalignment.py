@@ -40,6 +40,8 @@ def parse_misalignment(text: str | Mapping[str, float] | None) -> dict[str, floa
             items.append((name.strip(), value.strip()))
     out: dict[str, float] = {}
     for name, value in items:
+        if name in out:
+            raise ParameterError("misalignment", text, f"each joint once ({name} is given twice)")
         if name not in JOINTS:
             raise ParameterError("misalignment joint", name, f"one of {', '.join(JOINTS)}")
         try:

@@ -8,11 +8,13 @@ RNEA and one ABA call serve both legs, identical to one call per leg.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from .._version import __version__
+from ..errors import ParameterError
 from ..model.anthropometry import Subject
 from ..model.parameters import ModelParameters, as_parameters
 from ..naming import SIDES
@@ -25,6 +27,7 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
+from .gait import as_gait
 from .integrate import rk4
 from .plant import LumpedPlant, make_plant
 from .result import SimulationResult
@@ -55,6 +58,15 @@ class Disturbance:
     scale: tuple[float, ...] = (0.1, 1.0, 8.0, 8.0, 0.1)
     side: str = "right"
     seed: int = 23341
+
+    def __post_init__(self) -> None:
+        seed_ok = isinstance(self.seed, numbers.Integral) and not isinstance(self.seed, bool)
+        if not (seed_ok and 0 <= self.seed < 2**32):
+            raise ParameterError("seed", self.seed, f"an integer in [0, {2**32 - 1}]")
+        if not (0.0 <= self.start < self.stop):
+            raise ParameterError("disturbance", (self.start, self.stop), "0 ≤ start < stop [s]")
+        if not self.sample_time > 0.0:
+            raise ParameterError("sample_time", self.sample_time, "a positive time [s]")
 
     def torque(self, t: np.ndarray) -> np.ndarray:
         """Disturbance torques (len(t), 5) [N·m] at times ``t`` [s]."""
@@ -100,12 +112,15 @@ def simulate_passive(
         ParameterError: Unknown plant, non-positive dt or duration.
         SimulationDivergedError: The state blew up (time, leg and joint named).
     """
-    dt, duration = check_settings(plant, dt, duration)
+    gait = as_gait(gait)
+    dt, duration = check_settings(plant, dt, duration, kp=kp, kd=kd, period=gait.period)
     params = as_parameters(params)
-    if gait is None:
-        from .gait import GaitTrajectory
-
-        gait = GaitTrajectory.paper()
+    if disturbance is not None and not disturbance.start < duration:
+        raise ParameterError(
+            "disturbance",
+            f"{disturbance.start:g}–{disturbance.stop:g} s",
+            f"a window that starts before the run ends (duration {duration:g} s)",
+        )
     sim = LumpedPlant(params)
     ctc = ComputedTorqueController(sim.model, kp, kd)
     n = int(round(duration / dt))

@@ -10,15 +10,17 @@ process pool on this machine; ``scheduler="dask"`` starts a local Dask cluster a
 
 from __future__ import annotations
 
+import signal
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 from tqdm import tqdm
 
-from ..errors import InertiaRepairWarning, ParameterError, PrlleError
+from .._io import safe_name
+from ..errors import InertiaRepairWarning, MissingDependencyError, ParameterError
 from ..model.anthropometry import Subject
 from ..sim.result import SimulationResult
 
@@ -42,6 +44,7 @@ class RunSpec:
     kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        safe_name(self.name, "run name")
         if self.scenario not in SCENARIOS:
             raise ParameterError("scenario", self.scenario, f"one of {', '.join(SCENARIOS)}")
 
@@ -90,8 +93,8 @@ def run_specs(
     names = [s.name for s in specs]
     if len(set(names)) != len(names):
         raise ParameterError("specs", names, "unique run names")
-    if workers < 1:
-        raise ParameterError("workers", workers, "a positive number of processes")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError("workers", workers, "a positive whole number of processes")
     bar = tqdm(total=len(specs), disable=not progress, desc="runs", unit="run")
     results: list = [None] * len(specs)
 
@@ -109,24 +112,40 @@ def run_specs(
             for i, spec in enumerate(specs):
                 finished(i, run_spec(spec))
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = {pool.submit(run_spec, spec): i for i, spec in enumerate(specs)}
-                from concurrent.futures import as_completed
-
-                for future in as_completed(futures):
-                    finished(futures[future], future.result())
+            _run_pool(specs, workers, finished)
     finally:
         bar.close()
     return results
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl-C to the parent, which stops them (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_pool(specs: Sequence[RunSpec], workers: int, finished) -> None:
+    """Run ``specs`` on a local process pool; on any error or interrupt, stop every worker."""
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+    try:
+        futures = {pool.submit(run_spec, spec): i for i, spec in enumerate(specs)}
+        for future in as_completed(futures):
+            finished(futures[future], future.result())
+    except BaseException:
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.join(timeout=5.0)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _run_dask(specs, workers: int, scheduler: str, finished) -> None:
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ModuleNotFoundError as exc:
-        raise PrlleError(
-            "a Dask scheduler needs dask.distributed: pip install 'prlle-pin[dist]'"
-        ) from exc
+        raise MissingDependencyError("dask.distributed", "dist", "a Dask scheduler") from exc
     if scheduler == "dask":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)
         client = Client(cluster)
@@ -144,3 +163,34 @@ def _run_dask(specs, workers: int, scheduler: str, finished) -> None:
         client.close()
         if cluster is not None:
             cluster.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def sweep_children(
+    sources: Sequence[str | Subject],
+    levels: Sequence[float],
+    kwargs: dict,
+    **run_options,
+) -> dict[str, list[SimulationResult]]:
+    """Active runs of every child at every assist level: child name → runs in level order.
+
+    Args:
+        sources: Parameter-set names or `Subject`s (names must be unique).
+        levels: Assist fractions C.
+        kwargs: Keyword arguments of `simulate_active` for every run.
+        run_options: Passed to `run_specs` (workers, scheduler, progress, on_result).
+    """
+    from ..results.metrics import level_key
+
+    labels = [s if isinstance(s, str) else s.name for s in sources]
+    if len(set(labels)) != len(labels):
+        raise ParameterError("children", labels, "unique names")
+    specs = [
+        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs})
+        for label, source in zip(labels, sources, strict=True)
+        for c in levels
+    ]
+    outcomes = run_specs(specs, **run_options)
+    n = len(levels)
+    return {label: [outcomes[i * n + k][0] for k in range(n)] for i, label in enumerate(labels)}
