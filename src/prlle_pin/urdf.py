@@ -1,7 +1,7 @@
 """URDFs of the exoskeleton, the child, the coupled pair and the lumped legs, rendered from xacro.
 
-The xacro files in ``prlle_pin/xacro`` are the single source of the model's structure; this module
-turns a `ModelParameters` into the numbers they need (D–H rows, link inertias in each joint's
+The xacro files in the repository's ``urdf/xacro/`` (inside an installed wheel: ``prlle_pin/xacro``,
+see `xacro_dir`) are the single source of the model's structure; this module turns a `ModelParameters` into the numbers they need (D–H rows, link inertias in each joint's
 frame, visuals, brace frames) and renders them in-process with the ``xacro`` package.
 
 Naming: the joints of a tree are ``{side}_{tree}{joint}`` with ``tree`` = ``exo_``, ``child_`` or
@@ -13,6 +13,7 @@ the sagittal plane.
 
 from __future__ import annotations
 
+import importlib.resources
 import io
 import os
 import tempfile
@@ -33,7 +34,35 @@ BRACES = (("thigh", 2), ("shank", 3), ("foot", 4))
 #: x0 points to the right, y0 up (gravity along −y0, as in the authors' model), z0 backwards.
 R_PELVIS_DH0 = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 TISSUE_DENSITY = 1050.0  # [kg/m³], for the child's visual radii
-XACRO_DIR = Path(__file__).parent / "xacro"
+#: Written into every URDF: MuJoCo reads this block (Pinocchio, urdfdom and yourdfpy skip it), so
+#: the files load in MuJoCo as written. MuJoCo refuses moving bodies without mass (the child's hip
+#: links, the frame-only links), so ``boundmass``/``boundinertia`` give every body with less at
+#: least 1e-9 kg and 1e-12 kg·m² in MuJoCo only: a change of order 1e-9 of the dynamics there.
+MUJOCO_COMPILER = {
+    "angle": "radian",
+    "discardvisual": "false",
+    "fusestatic": "false",
+    "balanceinertia": "false",
+    "inertiafromgeom": "false",
+    "boundmass": "1e-9",
+    "boundinertia": "1e-12",
+}
+
+
+def xacro_dir() -> Path:
+    """The folder of the xacro sources: the repository's ``urdf/xacro/`` or a wheel's copy.
+
+    A wheel carries them as ``prlle_pin/xacro/`` (setup.py's build step copies them in); an
+    editable install or a source checkout reads ``urdf/xacro/`` beside ``src/``.
+
+    Raises:
+        ModelError: Neither place holds ``prlle.urdf.xacro``.
+    """
+    package = Path(str(importlib.resources.files("prlle_pin")))
+    for folder in (package / "xacro", package.parents[1] / "urdf" / "xacro"):
+        if (folder / "prlle.urdf.xacro").is_file():
+            return folder
+    raise ModelError(f"no prlle.urdf.xacro in {package / 'xacro'} or the checkout's urdf/xacro/")
 
 
 def tree_prefix(side: str, tree: str) -> str:
@@ -211,9 +240,15 @@ def _render(params: ModelParameters, kind: str) -> str:
     import xacro
 
     literal = repr(_plain(description(params, kind)))
-    doc = xacro.process_file(str(XACRO_DIR / "prlle.urdf.xacro"), mappings={"params": literal})
+    doc = xacro.process_file(str(xacro_dir() / "prlle.urdf.xacro"), mappings={"params": literal})
     robot = doc.documentElement
     robot.setAttribute("name", f"prlle_{params.name}_{kind}".replace("-", "_"))
+    block = doc.createElement("mujoco")
+    compiler = doc.createElement("compiler")
+    for key, value in MUJOCO_COMPILER.items():
+        compiler.setAttribute(key, value)
+    block.appendChild(compiler)
+    robot.insertBefore(block, robot.firstChild)
     return doc.toprettyxml(indent="  ")
 
 
@@ -257,11 +292,14 @@ def load_yourdfpy(urdf: str):
 
 
 def mujoco_xml(urdf: str) -> str:
-    """The URDF with a ``<mujoco>`` compiler block so MuJoCo accepts its massless hip links."""
-    block = (
-        '<mujoco><compiler discardvisual="false" fusestatic="false" balanceinertia="false" '
-        'boundmass="1e-9" boundinertia="1e-12" angle="radian"/></mujoco>'
-    )
+    """The URDF with a ``<mujoco>`` compiler block (`MUJOCO_COMPILER`), added if it has none.
+
+    `build_urdf` writes the block itself; this is for URDFs from elsewhere.
+    """
+    if "<mujoco>" in urdf or "<mujoco " in urdf:
+        return urdf
+    attributes = " ".join(f'{k}="{v}"' for k, v in MUJOCO_COMPILER.items())
+    block = f"<mujoco><compiler {attributes}/></mujoco>"
     start = urdf.index("<robot")
     close = urdf.index(">", start) + 1
     return urdf[:close] + block + urdf[close:]
