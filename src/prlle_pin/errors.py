@@ -56,3 +56,15 @@ class InertiaError(PrlleError, ValueError):
 
 class ModelError(PrlleError):
     """A generated model failed to load or validate."""
+
+
+class MissingDependencyError(PrlleError, ImportError):
+    """An optional package a feature needs is not installed; the message says how to add it."""
+
+    def __init__(self, package: str, extra: str, purpose: str) -> None:
+        self.package = package
+        self.extra = extra
+        self.purpose = purpose
+        super().__init__(
+            f"{purpose} needs the optional package {package!r}: pip install prlle-pin[{extra}]"
+        )
