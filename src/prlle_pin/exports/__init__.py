@@ -1,0 +1,1 @@
+"""Exports of the models to other tools: MuJoCo MJCF, OpenSim .osim, biorbd .bioMod, URDF files."""
