@@ -12,7 +12,7 @@ from prlle_pin import JOINTS, KINDS, SIDES
 from prlle_pin.braces import BRACE_FRAMES, CoupledPlant, coupled_model
 from prlle_pin.control import ComputedTorqueController
 from prlle_pin.errors import MissingDependencyError, PrlleError
-from prlle_pin.exports.biomod import biomod_text, dof_joint_names, write_biomod
+from prlle_pin.exports.biomod import biomod_text, dof_joint_names, load_biomod, write_biomod
 from prlle_pin.exports.mjcf import WELD_SOLIMP, WELD_SOLREF, write_mjcf
 from prlle_pin.exports.osim import write_osim
 from prlle_pin.exports.tree import body_xyz_angles, body_xyz_matrix, model_tree
@@ -319,9 +319,9 @@ def test_opensim_welds_hold_at_our_coupled_states(tmp_path, passive_runs, name):
 @pytest.mark.parametrize("name", ALL_SETS)
 def test_biorbd_dynamics_match(tmp_path, name, kind):
     """At 100 random states biorbd's inverse and forward dynamics, M and gravity equal ours."""
-    biorbd = pytest.importorskip("biorbd")
+    pytest.importorskip("biorbd")
     path = write_biomod(params_for(name), tmp_path / f"{name}_{kind}.bioMod", kind)
-    model = biorbd.Model(str(path))
+    model = load_biomod(path)
     names = dof_joint_names(model.nameDof())
     ours, data = _pinocchio(name, kind)
     vi = [ours.idx_vs[ours.getJointId(n)] for n in names]
@@ -345,9 +345,9 @@ def test_biorbd_braces_hold_at_our_states_and_constrain_its_forward_dynamics(
 ):
     """The brace markers of the bioMod coincide at our states (1e-9 m); with one leg's 18
     loop-constraint rows, biorbd's constrained forward dynamics gives our accelerations."""
-    biorbd = pytest.importorskip("biorbd")
+    pytest.importorskip("biorbd")
     params = params_for(name)
-    model = biorbd.Model(str(write_biomod(params, tmp_path / "coupled.bioMod", "coupled")))
+    model = load_biomod(write_biomod(params, tmp_path / "coupled.bioMod", "coupled"))
     assert model.nbLoopConstraints() == 36
     names = dof_joint_names(model.nameDof())
     plant = CoupledPlant(params)
@@ -376,7 +376,7 @@ def test_biorbd_braces_hold_at_our_states_and_constrain_its_forward_dynamics(
         tree, braces=tuple(b for b in tree.braces if b.name.startswith("right"))
     )
     (tmp_path / "right.bioMod").write_text(biomod_text(right))
-    one_leg = biorbd.Model(str(tmp_path / "right.bioMod"))
+    one_leg = load_biomod(tmp_path / "right.bioMod")
     constraints = one_leg.getConstraints()
     on_right = np.array([n.startswith("right_") for n in names])
     result = passive_runs[name]
@@ -401,3 +401,25 @@ def test_missing_optional_package_names_the_extra(tmp_path, monkeypatch, module,
         writer(params_for("boy10"), tmp_path / "x.osim", "lumped")
     assert isinstance(info.value, ImportError) and isinstance(info.value, PrlleError)
     assert not (tmp_path / "x.osim").exists()
+
+
+def test_cli_export_writes_a_model_its_tool_loads(tmp_path, capsys):
+    """`prlle export --format mjcf` writes a file MuJoCo loads; a bad kind exits 2."""
+    from prlle_pin.cli import main
+
+    out = tmp_path / "boy10.xml"
+    assert main(["export", "--format", "mjcf", "--subject", "boy10", "--out", str(out)]) == 0
+    assert mujoco.MjModel.from_xml_path(str(out)).neq == 6
+    with pytest.raises(SystemExit) as info:
+        main(["export", "--format", "mjcf", "--kind", "full", "--out", str(out)])
+    assert info.value.code == 2
+
+
+def test_cli_export_without_opensim_exits_3_with_one_line(tmp_path, monkeypatch, capsys):
+    """Without opensim `prlle export --format osim` exits 3 and says how to install it."""
+    from prlle_pin.cli import main
+
+    monkeypatch.setitem(sys.modules, "opensim", None)
+    assert main(["export", "--format", "osim", "--out", str(tmp_path / "x.osim")]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pip install prlle-pin[export]" in err

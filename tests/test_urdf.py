@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from prlle_pin import KINDS, build_urdf
-from prlle_pin.urdf import load_pinocchio, load_yourdfpy, mujoco_xml, validate_urdf, write_atomic
+from prlle_pin.urdf import load_pinocchio, load_yourdfpy, validate_urdf, write_atomic
 
 from .conftest import ALL_SETS, params_for
 
@@ -28,7 +28,7 @@ def test_urdf_loads_in_yourdfpy_pinocchio_and_mujoco(urdfs, name, kind):
     assert model.nq == expected
     robot = load_yourdfpy(urdf)
     assert len(robot.actuated_joints) == expected
-    mj = mujoco.MjModel.from_xml_string(mujoco_xml(urdf))
+    mj = mujoco.MjModel.from_xml_string(urdf)  # the URDF carries its <mujoco> block
     assert mj.nq == expected
 
 
@@ -135,7 +135,7 @@ def test_unknown_kind_lists_the_kinds():
 def test_mujoco_forward_dynamics_matches_pinocchio_aba(urdfs, name):
     """MuJoCo's mj_forward on the same lumped URDF gives Pinocchio's ABA accelerations (1e-6 relative)."""
     urdf = urdfs[(name, "lumped")]
-    mj = mujoco.MjModel.from_xml_string(mujoco_xml(urdf))
+    mj = mujoco.MjModel.from_xml_string(urdf)  # the URDF carries its <mujoco> block
     md = mujoco.MjData(mj)
     model = load_pinocchio(urdf)
     model.gravity.linear = np.array([0.0, 0.0, -params_for(name).gravity])

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import __version__
 from .anthropometry import PRESETS, SEXES, Subject
-from .errors import ParameterError, PrlleError
+from .errors import MissingDependencyError, ParameterError, PrlleError
 from .parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, parameter_set
 from .urdf import KINDS, build_urdf, write_atomic
 from .viewer import add_view_arguments
@@ -78,6 +78,15 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         print(f"wrote {args.kind} URDF of {params.name} to {path}", file=sys.stderr)
     else:
         sys.stdout.write(text)
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .exports import export
+
+    params = _source(args)
+    path = export(params, args.format, args.out, args.kind)
+    print(f"wrote {args.kind} {args.format} model of {params.name} to {path}", file=sys.stderr)
     return 0
 
 
@@ -484,6 +493,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output file (written atomically); stdout if omitted")
     p.set_defaults(func=_cmd_urdf)
 
+    p = sub.add_parser("export", help="write the model for MuJoCo, OpenSim or biorbd")
+    _add_source(p)
+    p.add_argument("--format", choices=("mjcf", "osim", "biomod"), required=True)
+    p.add_argument("--kind", choices=KINDS, default="coupled")
+    p.add_argument("--out", required=True, help="output file (written atomically)")
+    p.set_defaults(func=_cmd_export)
+
     p = sub.add_parser("info", help="the subject, the fitted device and every link")
     _add_source(p)
     p.add_argument("--json", action="store_true")
@@ -597,6 +613,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `prlle info | head`: the reader has gone, not an error
         sys.stderr = open(os.devnull, "w")  # noqa: SIM115
         return 0
+    except MissingDependencyError as exc:  # an optional package is absent
+        print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
+        return 3
     except PrlleError as exc:
         print(f"prlle {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -1,7 +1,8 @@
 """URDFs of the exoskeleton, the child, the coupled pair and the lumped legs, rendered from xacro.
 
 The xacro files in the repository's ``urdf/xacro/`` (inside an installed wheel: ``prlle_pin/xacro``,
-see `xacro_dir`) are the single source of the model's structure; this module turns a `ModelParameters` into the numbers they need (D–H rows, link inertias in each joint's
+see `xacro_dir`) are the single source of the model's structure; this module turns a
+`ModelParameters` into the numbers they need (D–H rows, link inertias in each joint's
 frame, visuals, brace frames) and renders them in-process with the ``xacro`` package.
 
 Naming: the joints of a tree are ``{side}_{tree}{joint}`` with ``tree`` = ``exo_``, ``child_`` or

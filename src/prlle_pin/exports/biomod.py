@@ -17,6 +17,7 @@ dynamics only (``ForwardDynamicsConstraintsDirect``); its inverse dynamics solve
 
 from __future__ import annotations
 
+import locale
 import os
 from pathlib import Path
 
@@ -41,6 +42,20 @@ def require_biorbd():
 
         raise MissingDependencyError("biorbd", "export", "biorbd .bioMod export") from exc
     return biorbd
+
+
+def load_biomod(path: str | os.PathLike):
+    """``biorbd.Model(path)``, leaving the process's locale as it was.
+
+    biorbd's reader sets the C locale for the whole process (Python then decodes subprocess
+    output as ASCII); this restores the previous one.
+    """
+    biorbd = require_biorbd()
+    saved = locale.setlocale(locale.LC_ALL)
+    try:
+        return biorbd.Model(str(path))
+    finally:
+        locale.setlocale(locale.LC_ALL, saved)
 
 
 def dof_joint_names(names) -> list[str]:
