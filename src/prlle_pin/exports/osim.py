@@ -10,8 +10,8 @@ coordinate carries the URDF joint name. Gravity is along world (ground) −z.
 Massless bodies: OpenSim (Simbody's tree builder) refuses a massless body whose child is massless
 too ("a terminal massless body"), which the child's two hip links are. Such a child gets
 `tree.PLACEHOLDER_MASS` at its joint origin and `tree.PLACEHOLDER_INERTIA`; the first of the pair
-stays massless. The placeholder changes the mass matrix and gravity by less than 1e-10 of their
-largest entries.
+stays massless. The placeholder changes the mass matrix and gravity by about 1e-10 of their
+largest entries (measured at most 1.1e-10, plle-sim child).
 
 The coupled model's braces are ``WeldConstraint``s between the child's and the exoskeleton's brace
 frames. OpenSim's ``InverseDynamicsSolver`` ignores constraints, so it solves the coupled model as
