@@ -92,6 +92,15 @@ def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> Model
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
+    if args.all:
+        from ..model.exports.render_all import default_folder, render_all
+
+        out = Path(args.out) if args.out else default_folder()
+        if out is None:
+            raise ParameterError("--out", None, "a folder (there is no checkout's urdf/ here)")
+        paths = render_all(check_out(out))
+        print(f"wrote {len(paths)} URDFs to {out}", file=sys.stderr)
+        return 0
     params = _source(args)
     text = build_urdf(params, args.kind)
     if args.out:
@@ -99,6 +108,15 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
         print(f"wrote {args.kind} URDF of {params.name} to {path}", file=sys.stderr)
     else:
         sys.stdout.write(text)
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from ..model.exports import export
+
+    params = _source(args)
+    path = export(params, args.format, args.out, args.kind)
+    print(f"wrote {args.kind} {args.format} model of {params.name} to {path}", file=sys.stderr)
     return 0
 
 
@@ -617,7 +635,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_source(p)
     p.add_argument("--kind", choices=KINDS, default="lumped")
     p.add_argument("--out", help="output file (written atomically); stdout if omitted")
+    p.add_argument(
+        "--all",
+        action="store_true",
+        help="every published set and preset in every kind, as {set}_{kind}.urdf in --out "
+        "(default: the checkout's urdf/)",
+    )
     p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("export", help="write the model for MuJoCo, OpenSim or biorbd")
+    _add_source(p)
+    p.add_argument("--format", choices=("mjcf", "osim", "biomod"), required=True)
+    p.add_argument("--kind", choices=KINDS, default="coupled")
+    p.add_argument("--out", required=True, help="output file (written atomically)")
+    p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("info", help="the subject, the fitted device and every link")
     _add_source(p)

@@ -13,15 +13,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.parameters import ModelParameters
-from ..model.urdf import build_urdf, load_pinocchio, tree_prefix
+from ..model.urdf import BRACE_FRAMES, build_urdf, load_pinocchio, tree_prefix
 from ..naming import BRACE_NAMES, JOINTS, SIDES
-
-#: (child frame, exoskeleton frame) of every brace, in SIDES × BRACE_NAMES order.
-BRACE_FRAMES = tuple(
-    (f"{tree_prefix(side, 'child')}{brace}_brace", f"{tree_prefix(side, 'exo')}{brace}_brace")
-    for side in SIDES
-    for brace in BRACE_NAMES
-)
 
 
 def coupled_model(params: ModelParameters) -> tuple[pin.Model, np.ndarray, np.ndarray]:

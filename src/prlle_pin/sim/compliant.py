@@ -25,8 +25,9 @@ import pinocchio as pin
 
 from ..errors import ParameterError
 from ..model.parameters import ModelParameters
+from ..model.urdf import BRACE_FRAMES
 from ..naming import BRACE_NAMES, SIDES
-from .braces import BRACE_FRAMES, coupled_model
+from .braces import coupled_model
 from .misalignment import misalign, parse_misalignment
 
 #: Largest |λ| dt of RK4's stability region on the real and imaginary axes, with a margin.
