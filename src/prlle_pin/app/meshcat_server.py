@@ -5,6 +5,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import errno
+import json
+import sys
 import threading
 import warnings
 
@@ -12,6 +14,16 @@ from ..errors import ParameterError, PortInUseError
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 7000
+
+
+def is_loopback(address: str) -> bool:
+    """Whether ``address`` (as bound) is reachable from this machine only."""
+    import ipaddress
+
+    try:
+        return ipaddress.ip_address(address.split("%")[0]).is_loopback
+    except ValueError:
+        return address == "localhost"
 
 
 def _url_host(host: str) -> str:
@@ -58,6 +70,13 @@ class MeshcatServer:
             raise
         self.host = host
         self.port = int(self._sockets[0].getsockname()[1])
+        #: The addresses actually listened on, e.g. ``["0.0.0.0:7000", "[::]:7000"]``.
+        self.bound = [
+            (f"[{a}]" if ":" in a else a) + f":{p}"
+            for a, p in (sock.getsockname()[:2] for sock in self._sockets)
+        ]
+        #: Whether only this machine can connect.
+        self.loopback = all(is_loopback(sock.getsockname()[0]) for sock in self._sockets)
         self.url = f"http://{_url_host(host)}:{self.port}/static/"
         self.zmq_url = ""
         self.bridge = None
@@ -145,6 +164,26 @@ def _make_bridge(url: str):
 
         def on_close(self) -> None:  # noqa: D102
             self.bridge.websocket_pool.discard(self)
+
+        def on_message(self, message) -> None:  # noqa: D102
+            # meshcat's handler prints and re-raises on anything but {"data": image}: a
+            # traceback in the user's terminal per message. Drop malformed ones, one line each
+            # (at most one line per connection, so a client cannot flood the terminal).
+            try:
+                payload = json.loads(message)
+                data = payload["data"]
+            except (TypeError, ValueError, KeyError):
+                if not getattr(self, "_warned", False):
+                    self._warned = True
+                    peer = getattr(self.request, "remote_ip", "?")
+                    print(
+                        f"prlle view: dropped a malformed WebSocket message from {peer} "
+                        "(further ones from this connection are dropped silently)",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+                return
+            self.bridge.send_image(data)
 
     class Bridge(ZMQWebSocketBridge):
         def __init__(self) -> None:  # deliberately not calling super().__init__

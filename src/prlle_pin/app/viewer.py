@@ -577,12 +577,20 @@ def serve(
             what = "zero pose"
         print(viewer.url, flush=True)
         scale = f"; arrows {viewer.arrow_scale * 1000:.3g} mm/N" if viewer.arrow_scale > 0.0 else ""
+        server = viewer.server
         print(
             f"prlle view: {params.name}, coupled child-exoskeleton, {what}{scale}, "
-            f"at {viewer.url} (Ctrl-C stops)",
+            f"at {viewer.url}, listening on {', '.join(server.bound)} (Ctrl-C stops)",
             file=sys.stderr,
             flush=True,
         )
+        if not server.loopback:
+            print(
+                f"prlle view: warning: listening on {', '.join(server.bound)}, not only on this "
+                "machine: anyone who can reach it can open the scene (use --host 127.0.0.1)",
+                file=sys.stderr,
+                flush=True,
+            )
         if open_browser:
             webbrowser.open(viewer.url, new=2)
         viewer.wait()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import html
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,7 +61,7 @@ class Report:
         self.blocks.append(("img", Path(path), caption))
 
     def markdown(self, base: Path) -> str:
-        """The report as Markdown; figure paths relative to ``base``."""
+        """The report as Markdown; figure links relative to ``base`` (the report's folder)."""
         out = [f"# {self.title}", ""]
         for block in self.blocks:
             kind = block[0]
@@ -80,7 +81,7 @@ class Report:
                     out.append("| " + " | ".join(table.cell(c) for c in row) + " |")
                 out.append("")
             elif kind == "img":
-                rel = block[1].relative_to(base) if block[1].is_absolute() else block[1]
+                rel = Path(os.path.relpath(Path(block[1]).resolve(), Path(base).resolve()))
                 out += [f"![{block[2]}]({rel.as_posix()})", "", f"*{block[2]}*", ""]
         return "\n".join(out)
 

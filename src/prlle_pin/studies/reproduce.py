@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InertiaRepairWarning
+from .._io import replace_folder
+from ..errors import InertiaRepairWarning, ParameterError
 from ..naming import BRACE_NAMES, JOINTS, SIDES
 from ..results.metrics import (
     assist_comparison,
@@ -83,6 +84,10 @@ class Outcome:
     report_paths: tuple[Path, ...] = ()
 
 
+#: What a reproduction writes into its folder (a rerun replaces these, and only these).
+OWNED = ("report.md", "report.html", "results", "figures")
+
+
 def plan(settings: Settings) -> list[RunSpec]:
     """The runs of the reproduction, in order."""
     specs = []
@@ -134,33 +139,40 @@ def reproduce(
         progress: Show progress bars.
     """
     settings = settings or Settings()
+    if not settings.parts:
+        raise ParameterError("parts", settings.parts, "passive, active or both")
     out = Path(out)
-    (out / "results").mkdir(parents=True, exist_ok=True)
     outcome = Outcome()
     specs = plan(settings)
+    # everything is built in a temporary folder and swapped in at the end, all at once: an
+    # interrupted rerun leaves the previous reproduction whole, and the report is always
+    # written from the one set of runs beside it
+    with replace_folder(out, owned=lambda p: p.name in OWNED) as tmp:
+        (tmp / "results").mkdir()
 
-    def save(spec: RunSpec, result: SimulationResult, seconds: float) -> None:
-        result.save(out / "results" / spec.name)
-        outcome.results[spec.name] = result
-        outcome.run_times[spec.name] = seconds
+        def save(spec: RunSpec, result: SimulationResult, seconds: float) -> None:
+            result.save(tmp / "results" / spec.name)
+            outcome.results[spec.name] = result
+            outcome.run_times[spec.name] = seconds
 
-    for part in ("passive", "active"):
-        part_specs = [s for s in specs if s.scenario == part]
-        if not part_specs:
-            continue
+        for part in ("passive", "active"):
+            part_specs = [s for s in specs if s.scenario == part]
+            if not part_specs:
+                continue
+            start = time.perf_counter()
+            run_specs(
+                part_specs,
+                workers=settings.workers,
+                scheduler=settings.scheduler,
+                progress=progress,
+                on_result=save,
+            )
+            outcome.part_times[part] = time.perf_counter() - start
         start = time.perf_counter()
-        run_specs(
-            part_specs,
-            workers=settings.workers,
-            scheduler=settings.scheduler,
-            progress=progress,
-            on_result=save,
-        )
-        outcome.part_times[part] = time.perf_counter() - start
-    start = time.perf_counter()
-    report = build_report(outcome, settings, out)
-    outcome.report_paths = report.write(out)
-    outcome.part_times["report"] = time.perf_counter() - start
+        report = build_report(outcome, settings, tmp)
+        report.write(tmp)
+        outcome.part_times["report"] = time.perf_counter() - start
+    outcome.report_paths = (out / "report.md", out / "report.html")
     return outcome
 
 
