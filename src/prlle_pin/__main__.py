@@ -2,6 +2,10 @@
 
 import sys
 
-from .app.cli import main
+try:
+    from .app.cli import main
+except KeyboardInterrupt:  # Ctrl-C while the libraries load: one line, like any other time
+    print("prlle: interrupted (Ctrl-C); nothing was written", file=sys.stderr)
+    sys.exit(130)
 
 sys.exit(main())

@@ -289,13 +289,16 @@ def check_out(path: str | os.PathLike, what: str = "--out") -> Path:
 
 
 def _window(args: argparse.Namespace, duration: float, period: float) -> tuple[float, tuple]:
-    """The metrics window of a run, checked before it starts; warnings go to stderr."""
+    """The metrics window of a run and its warnings, checked before the run starts."""
     from ..results.metrics import metrics_window
 
-    settle, warnings_ = metrics_window(duration, period, args.settle)
-    for text in warnings_:
+    return metrics_window(duration, period, args.settle)
+
+
+def _warn(args: argparse.Namespace, notes: tuple[str, ...]) -> None:
+    """Print the run's warnings on stderr (they are also recorded in metrics.json)."""
+    for text in notes:
         print(f"prlle {args.command}: warning: {text}", file=sys.stderr)
-    return settle, warnings_
 
 
 def _unchanged(out: Path) -> str:
@@ -324,6 +327,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         disturbance=disturbance,
         progress=sys.stderr.isatty(),
     )
+    _warn(args, notes)
     metrics = passive_metrics(result, settle, notes)
     with replace_folder(out, owned=owned_by_simulate) as tmp:
         result.write_into(tmp, fmt=args.format)
@@ -393,6 +397,7 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
             progress=sys.stderr.isatty(),
         )
         results.append(result)
+    _warn(args, notes)
     with replace_folder(out, owned=owned_by_simulate) as tmp:
         if len(results) == 1:
             metrics = active_metrics(results[0], settle, notes)
@@ -478,6 +483,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         progress=sys.stderr.isatty(),
         on_result=save,
     )
+    _warn(args, notes)
     rows = summary_rows(runs, settle)
     write_summary(rows, out / "summary.csv")
     if not args.no_plots:
