@@ -19,7 +19,7 @@ import pinocchio as pin
 from ..errors import InertiaRepairWarning, ParameterError
 from ..model.parameters import ModelParameters, parameter_set
 from ..model.urdf import build_urdf, load_pinocchio, tree_prefix
-from ..naming import BRACE_NAMES, JOINTS, SIDES
+from ..naming import BRACE_NAMES, JOINTS, SIDES, brace_column
 from ..sim.result import SimulationResult
 from .meshcat_server import (
     DEFAULT_HOST,
@@ -477,7 +477,7 @@ def _sample(result: SimulationResult, speed: float, fps: float) -> dict:
         [
             np.column_stack(
                 [
-                    result.series.get(f"{side}.{brace}_brace.{c}", np.full(t.size, np.nan))
+                    result.series.get(brace_column(side, brace, c), np.full(t.size, np.nan))
                     for c in ("fx", "fy", "fz")
                 ]
             )

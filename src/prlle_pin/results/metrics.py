@@ -87,11 +87,11 @@ class _Record:
     """`to_json` and `rows` for a dataclass of metrics (fields in declaration order)."""
 
     def to_json(self) -> dict:
-        """The nested structure written to ``metrics.json``; None fields are left out."""
+        """The nested structure written to ``metrics.json``; empty optional fields are left out."""
         out = {}
         for f in fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
-            if value is None and f.metadata.get("optional"):
+            if f.metadata.get("optional") and (value is None or value == ()):
                 continue
             out[f.name] = _to_json(value)
         return out
@@ -250,13 +250,6 @@ class PassiveMetrics(_Record):
     window_start_s: float
     warnings: tuple[str, ...] = field(default=(), metadata={"optional": True})
 
-    def to_json(self) -> dict:
-        """The file's layout; ``warnings`` only when there are any."""
-        out = super().to_json()
-        if not self.warnings:
-            out.pop("warnings", None)
-        return out
-
 
 def passive_metrics(
     result: SimulationResult, settle: float = 10.0, warnings: Sequence[str] = ()
@@ -294,13 +287,6 @@ class ActiveMetrics(_Record):
         default=None, metadata={"optional": True}
     )
     warnings: tuple[str, ...] = field(default=(), metadata={"optional": True})
-
-    def to_json(self) -> dict:
-        """The file's layout; ``warnings`` only when there are any."""
-        out = super().to_json()
-        if not self.warnings:
-            out.pop("warnings", None)
-        return out
 
 
 def active_metrics(

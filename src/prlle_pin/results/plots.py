@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .._io import save_figure
-from ..naming import ACTUATED_JOINTS, JOINTS, SIDES
+from ..naming import ACTUATED_JOINTS, JOINTS, SIDES, brace_column
 from ..sim.result import SimulationResult
 from ..naming import BRACE_NAMES
 
@@ -57,7 +57,7 @@ def figure6(result: SimulationResult, directory: str | Path) -> list[Path]:
     fig, axes = subplots(len(BRACE_NAMES), 2, figsize=(11, 7), sharex=True)
     for c, side in enumerate(SIDES):
         for r, brace in enumerate(BRACE_NAMES):
-            f = result.series[f"{side}.{brace}_brace.force_perp"]
+            f = result.series[brace_column(side, brace, "force_perp")]
             ax = axes[r, c]
             if np.all(np.isfinite(f)):
                 ax.plot(result.t, f)
@@ -130,7 +130,7 @@ def figure7(
         keep = _last_cycle(r, cycle)
         t = r.t[keep] - r.t[keep][0]
         for ax, brace in zip(axes, BRACE_NAMES, strict=True):
-            f = r.series[f"{side}.{brace}_brace.force_perp"][keep]
+            f = r.series[brace_column(side, brace, "force_perp")][keep]
             if np.all(np.isfinite(f)):
                 ax.plot(t, f, label=f"{100 * r.metadata.get('assist', 0):.0f} % assist")
     for ax, brace in zip(axes, BRACE_NAMES, strict=True):

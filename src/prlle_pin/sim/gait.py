@@ -16,7 +16,7 @@ from scipy.signal import butter, sosfiltfilt
 
 from .._io import write_with
 from ..errors import GaitError, ParameterError
-from ..naming import JOINTS, SIDES
+from ..naming import JOINTS, SIDES, joint_column
 from ..tables import read_table
 
 #: Cycle duration of the paper's gait (the authors' desired-trajectory table) [s].
@@ -610,7 +610,7 @@ class GaitTrajectory:
         columns = [t]
         for s, (q, v, a) in self.desired_both(t).items():
             for j, joint in enumerate(JOINTS):
-                header += [f"{s}.{joint}.q", f"{s}.{joint}.v", f"{s}.{joint}.a"]
+                header += [joint_column(s, joint, k) for k in "qva"]
                 columns += [q[:, j], v[:, j], a[:, j]]
         table = np.column_stack(columns)
         return write_with(
