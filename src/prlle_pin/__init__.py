@@ -10,6 +10,7 @@ The names below are the public API.
 
 from ._version import __version__
 from .errors import (
+    DeviceFileError,
     DeviceFitError,
     GaitError,
     InertiaError,
@@ -23,6 +24,7 @@ from .errors import (
     SimulationDivergedError,
 )
 from .model.anthropometry import Subject
+from .model.actuators import ActuatorSpec
 from .model.device import Device
 from .model.dh import DHChain
 from .model.lumped import LumpedLeg
@@ -56,7 +58,9 @@ __all__ = [
     "AssistComparison",
     "BraceCompliance",
     "DHChain",
+    "ActuatorSpec",
     "Device",
+    "DeviceFileError",
     "DeviceFitError",
     "Disturbance",
     "GaitError",

@@ -140,3 +140,35 @@ class ResultError(PrlleError, ValueError):
         self.source = str(source)
         self.problem = problem
         super().__init__(f"{source}: {problem}")
+
+
+class DeviceFileError(ParameterError):
+    """A device file cannot be used: names the file, the key, the value and what is allowed.
+
+    Attributes:
+        source: The file (or ``<string>``).
+        key: Dotted key in the file (``links.thigh.mass_kg``), or None for a syntax error.
+        line: 1-based line of a syntax error, or None.
+        column: 1-based column of a syntax error, or None.
+    """
+
+    def __init__(
+        self,
+        source: str,
+        key: str | None,
+        value: object,
+        allowed: str,
+        *,
+        line: int | None = None,
+        column: int | None = None,
+    ) -> None:
+        self.source = str(source)
+        self.key = key
+        self.line = line
+        self.column = column
+        super().__init__(key or "syntax", value, allowed)
+        if key is None:
+            where = f"line {line}, column {column}" if line is not None else "syntax"
+            self.args = (f"{source}: {where}: TOML syntax error: {allowed}",)
+        else:
+            self.args = (f"{source}: {key} = {value!r} is not allowed: expected {allowed}",)

@@ -1,0 +1,693 @@
+"""Device files: a TOML description of the exoskeleton, its schema, validation and template.
+
+The file describes the right leg; the left leg mirrors it (y → −y in each D–H frame) unless a
+``[left]`` table describes it on its own (its tables are laid over the right leg's, key by
+key). Every key carries its unit in its name (``mass_kg``, ``length_m``, …). `SCHEMA` is the
+one list of keys: the validator reads it, the template writes its comments from it and the
+README's table is `schema_markdown()` of it (a test keeps them equal).
+
+Sections: top level ``name``; ``[fits]`` the children the device is made for;
+``[links.<link>]`` per link (``hip_frontal_link``, ``hip_transverse_link``, ``thigh``,
+``shank``, ``foot``); ``[joints.<joint>]`` per joint (`JOINTS`), actuated ones with a
+``[joints.<joint>.actuator]`` table; ``[braces]`` the compliance of every brace and
+``[braces.<brace>]`` where each sits. A bad file raises `DeviceFileError`: a syntax error
+with its line and column, anything else naming the key, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import DeviceFileError, ParameterError
+from ..naming import BRACE_NAMES, JOINTS
+from ..tables import read_table
+from .actuators import ActuatorSpec
+from .device import SHAPES, BraceSpec, Device, JointSpec, LinkShape, Range
+from .inertia import LinkInertia
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+#: Link names of the file, in D–H order.
+LINKS = ("hip_frontal_link", "hip_transverse_link", "thigh", "shank", "foot")
+#: Published hip-housing masses may differ from the file's by this fraction.
+HIP_MASS_TOLERANCE = 0.01
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of the schema.
+
+    Attributes:
+        section: Dotted table (``*`` any link, joint or brace name), ``""`` the top level.
+        name: The key, its unit as suffix.
+        kind: ``str``, ``bool``, ``number``, ``range`` (two numbers), ``pair``, ``six``.
+        unit: For the README [SI].
+        required: ``True``, ``False`` or a condition (see `_required`).
+        meaning: One phrase.
+    """
+
+    section: str
+    name: str
+    kind: str
+    unit: str
+    required: str | bool
+    meaning: str
+
+
+SCHEMA = (
+    Key("", "name", "str", "-", True, "the device's name"),
+    Key("fits", "height_m", "range", "m", True, "heights of the children it fits [low, high]"),
+    Key("fits", "leg_length_m", "range", "m", True, "leg lengths it fits [low, high]"),
+    Key("links.*", "length_m", "number", "m", True, "D–H link length a_i at the nominal setting"),
+    Key(
+        "links.*",
+        "adjustment_range_m",
+        "range",
+        "m",
+        "thigh, shank",
+        "adjustment range [low, high]; the child's thigh/lower leg must fit it",
+    ),
+    Key("links.*", "mass_kg", "number", "kg", "not plle-sim", "mass"),
+    Key("links.*", "shape", "str", "-", True, "plle-sim (links 1-2), cylinder, box or tensor"),
+    Key("links.*", "radius_m", "number", "m", "cylinder", "cylinder radius"),
+    Key("links.*", "width_m", "number", "m", "box", "box width (along z_i)"),
+    Key("links.*", "thickness_m", "number", "m", "box", "box thickness (along y_i)"),
+    Key(
+        "links.*",
+        "com_fraction",
+        "number",
+        "-",
+        False,
+        "CoM along the link from its proximal joint, fraction of length (default 0.5)",
+    ),
+    Key("links.*", "com_offset_m", "pair", "m", False, "CoM off the link line, [y, z] in frame i"),
+    Key(
+        "links.*",
+        "inertia_kg_m2",
+        "six",
+        "kg·m²",
+        "tensor",
+        "[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the CoM in D–H frame i",
+    ),
+    Key("joints.*", "actuated", "bool", "-", True, "true: a motor drives it (needs .actuator)"),
+    Key("joints.*", "stiffness_nm_per_rad", "number", "N·m/rad", False, "passive joint spring"),
+    Key("joints.*", "damping_nms_per_rad", "number", "N·m·s/rad", False, "passive joint damper"),
+    Key("joints.*.actuator", "gear_ratio", "number", "-", True, "reduction N (> 0)"),
+    Key("joints.*.actuator", "rotor_inertia_kg_m2", "number", "kg·m²", True, "J_m, motor side"),
+    Key("joints.*.actuator", "torque_constant_nm_per_a", "number", "N·m/A", True, "k_t"),
+    Key("joints.*.actuator", "winding_resistance_ohm", "number", "Ω", True, "R, terminal"),
+    Key("joints.*.actuator", "gearbox_efficiency", "number", "-", True, "η in (0, 1]"),
+    Key("joints.*.actuator", "continuous_torque_nm", "number", "N·m", True, "output side (or inf)"),
+    Key("joints.*.actuator", "peak_torque_nm", "number", "N·m", True, "output side; saturates"),
+    Key("joints.*.actuator", "max_speed_rad_s", "number", "rad/s", True, "output side (or inf)"),
+    Key("joints.*.actuator", "torque_loop_time_constant_s", "number", "s", True, "lag T"),
+    Key("joints.*.actuator", "supply_voltage_v", "number", "V", False, "with speed constant"),
+    Key(
+        "joints.*.actuator",
+        "speed_constant_rpm_per_v",
+        "number",
+        "rpm/V",
+        False,
+        "k_n; with the supply voltage the envelope is voltage-limited",
+    ),
+    Key("braces", "translational_stiffness_n_per_m", "number", "N/m", False, "compliant braces"),
+    Key("braces", "rotational_stiffness_nm_per_rad", "number", "N·m/rad", False, "compliant"),
+    Key("braces", "translational_damping_ns_per_m", "number", "N·s/m", False, "compliant"),
+    Key("braces", "rotational_damping_nms_per_rad", "number", "N·m·s/rad", False, "compliant"),
+    Key(
+        "braces.*",
+        "position_fraction",
+        "number",
+        "-",
+        False,
+        "along the segment from its proximal joint (default: the child's segment CoM)",
+    ),
+)
+
+_SECTION_NAMES = {"links": LINKS, "joints": JOINTS, "braces": BRACE_NAMES}
+_ACTUATOR_FIELDS = {
+    "gear_ratio": "gear_ratio",
+    "rotor_inertia_kg_m2": "rotor_inertia",
+    "torque_constant_nm_per_a": "torque_constant",
+    "winding_resistance_ohm": "winding_resistance",
+    "gearbox_efficiency": "efficiency",
+    "continuous_torque_nm": "continuous_torque",
+    "peak_torque_nm": "peak_torque",
+    "max_speed_rad_s": "max_speed",
+    "torque_loop_time_constant_s": "time_constant",
+    "supply_voltage_v": "supply_voltage",
+    "speed_constant_rpm_per_v": "speed_constant",
+}
+_BRACE_FIELDS = {
+    "translational_stiffness_n_per_m": "translational_stiffness",
+    "rotational_stiffness_nm_per_rad": "rotational_stiffness",
+    "translational_damping_ns_per_m": "translational_damping",
+    "rotational_damping_nms_per_rad": "rotational_damping",
+}
+#: Unit suffixes the schema uses; any other ending of a known quantity is a wrong unit.
+_UNIT_SUFFIXES = sorted(
+    {k.name.split("_", 1)[1] for k in SCHEMA if "_" in k.name and k.unit != "-"}, key=len
+)
+
+
+def _keys(section: str) -> dict[str, Key]:
+    return {k.name: k for k in SCHEMA if k.section == section}
+
+
+def _pattern(path: str) -> str:
+    """``links.thigh`` → ``links.*`` (the schema's section of a dotted table path)."""
+    parts = path.split(".")
+    if len(parts) >= 2 and parts[0] in _SECTION_NAMES:
+        parts[1] = "*"
+    return ".".join(parts)
+
+
+def schema_markdown() -> str:
+    """The README's table of every key (section, key, unit, required, meaning)."""
+    lines = ["| table | key | unit | required | meaning |", "|---|---|---|---|---|"]
+    for k in SCHEMA:
+        req = "yes" if k.required is True else "no" if k.required is False else k.required
+        section = f"[{k.section}]" if k.section else "(top)"
+        lines.append(f"| `{section}` | `{k.name}` | {k.unit} | {req} | {k.meaning} |")
+    return "\n".join(lines) + "\n"
+
+
+# -- reading ----------------------------------------------------------------------------------
+class _Reader:
+    """Checks one parsed file against `SCHEMA` and builds the `Device`."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, value: object, allowed: str) -> DeviceFileError:
+        return DeviceFileError(self.source, key, value, allowed)
+
+    def check_table(self, path: str, table: dict, subtables: tuple[str, ...] = ()) -> None:
+        """Unknown keys (with a wrong unit named as such) and values of the wrong kind."""
+        known = _keys(_pattern(path))
+        for name, value in table.items():
+            key = f"{path}.{name}" if path else name
+            if name in subtables:
+                if not isinstance(value, dict):
+                    raise self.fail(key, value, "a table")
+                continue
+            if name not in known:
+                raise self.unknown(path, name, value, known, subtables)
+            self.check_kind(key, value, known[name])
+
+    def unknown(self, path, name, value, known, subtables) -> DeviceFileError:
+        key = f"{path}.{name}" if path else name
+        for other in known:
+            stem = other
+            for suffix in _UNIT_SUFFIXES:
+                if other.endswith("_" + suffix):
+                    stem = other[: -len(suffix) - 1]
+                    break
+            if stem != other and name.startswith(stem + "_") and name != other:
+                unit = known[other].unit
+                return self.fail(
+                    key, value, f"the unit of {stem} in its key: {other} [{unit}] (unknown unit)"
+                )
+        allowed = sorted([*known, *subtables])
+        where = f"[{path}]" if path else "the top level"
+        return self.fail(key, value, f"a known key of {where}: {', '.join(allowed)}")
+
+    def check_kind(self, key: str, value: object, spec: Key) -> None:
+        def number(x: object) -> bool:
+            return isinstance(x, int | float) and not isinstance(x, bool) and not math.isnan(x)
+
+        unit = f" [{spec.unit}]" if spec.unit != "-" else ""
+        if spec.kind == "str" and not isinstance(value, str):
+            raise self.fail(key, value, "a string")
+        if spec.kind == "bool" and not isinstance(value, bool):
+            raise self.fail(key, value, "true or false")
+        if spec.kind == "number" and not number(value):
+            raise self.fail(key, value, f"a number{unit}")
+        sizes = {"range": 2, "pair": 2, "six": 6}
+        if spec.kind in sizes:
+            n = sizes[spec.kind]
+            if not (isinstance(value, list) and len(value) == n and all(map(number, value))):
+                raise self.fail(key, value, f"a list of {n} numbers{unit}")
+            if not all(math.isfinite(x) for x in value):
+                raise self.fail(key, value, f"finite numbers{unit}")
+
+    def positive(self, key: str, value: float, unit: str, *, zero: bool = False) -> float:
+        ok = value >= 0.0 if zero else value > 0.0
+        if not (ok and math.isfinite(value)):
+            kind = "a non-negative" if zero else "a positive"
+            raise self.fail(key, value, f"{kind} finite number [{unit}]")
+        return float(value)
+
+    def interval(self, key: str, value: list, unit: str) -> Range:
+        low, high = (float(x) for x in value)
+        if not 0.0 < low < high:
+            raise self.fail(key, value, f"[low, high] with 0 < low < high [{unit}]")
+        return Range(low, high, unit)
+
+    def require(self, path: str, table: dict, name: str) -> object:
+        if name not in table:
+            spec = _keys(_pattern(path)).get(name)
+            what = f"{spec.kind}" + (f" [{spec.unit}]" if spec and spec.unit != "-" else "")
+            raise self.fail(f"{path}.{name}" if path else name, None, f"a value ({what}): missing")
+        return table[name]
+
+    # -- sections -------------------------------------------------------------------------
+    def device(self, data: dict) -> Device:
+        self.check_table("", data, ("fits", "links", "joints", "braces", "left"))
+        name = self.require("", data, "name")
+        fits = self.section(data, "fits")
+        self.check_table("fits", fits)
+        height = self.interval("fits.height_m", self.require("fits", fits, "height_m"), "m")
+        leg = self.interval("fits.leg_length_m", self.require("fits", fits, "leg_length_m"), "m")
+        lengths, masses, shapes, ranges = self.links(data, "links")
+        joints = self.joints(data, "joints")
+        braces = self.braces(data)
+        left = None
+        if "left" in data:
+            left = self.left(data)
+        return Device(
+            lengths,
+            masses,
+            thigh_range=ranges["thigh"],
+            shank_range=ranges["shank"],
+            height_range=height,
+            leg_length_range=leg,
+            name=name,
+            shapes=shapes,
+            joints=joints,
+            braces=braces,
+            left=left,
+        )
+
+    def left(self, data: dict) -> Device:
+        """The left leg: its ``links`` and ``joints`` laid over the right leg's, key by key."""
+        own = data["left"]
+        if not isinstance(own, dict):
+            raise self.fail("left", own, "a table with links and/or joints")
+        for name, value in own.items():
+            if name not in ("links", "joints"):
+                raise self.fail(f"left.{name}", value, "a known key of [left]: joints, links")
+        merged = {k: _merge(data.get(k, {}), own.get(k, {})) for k in ("links", "joints")}
+        lengths, masses, shapes, _ranges = self.links(merged, "links", prefix="left.")
+        joints = self.joints(merged, "joints", prefix="left.")
+        return Device(lengths, masses, name=f"{data['name']} (left)", shapes=shapes, joints=joints)
+
+    def section(self, data: dict, name: str, prefix: str = "") -> dict:
+        value = data.get(name)
+        if value is None:
+            raise self.fail(prefix + name, None, f"a [{prefix + name}] table: missing")
+        if not isinstance(value, dict):
+            raise self.fail(prefix + name, value, "a table")
+        return value
+
+    def named(self, data: dict, section: str, names: tuple[str, ...], prefix: str) -> dict:
+        table = self.section(data, section, prefix)
+        for name, value in table.items():
+            if name not in names:
+                raise self.fail(f"{prefix}{section}.{name}", value, f"one of {', '.join(names)}")
+            if not isinstance(value, dict):
+                raise self.fail(f"{prefix}{section}.{name}", value, "a table")
+        for name in names:
+            if name not in table:
+                raise self.fail(f"{prefix}{section}.{name}", None, f"a [{section}.{name}] table")
+        return table
+
+    def links(self, data: dict, section: str, prefix: str = ""):
+        table = self.named(data, section, LINKS, prefix)
+        lengths, masses, shapes, ranges = [], [], [], {}
+        hip_masses = _published_hip_masses()
+        for i, link in enumerate(LINKS):
+            path = f"links.{link}"
+            key = prefix + path
+            spec = table[link]
+            self.check_table(path, spec) if not prefix else self._check_prefixed(key, path, spec)
+            a = self.positive(f"{key}.length_m", self.require(key, spec, "length_m"), "m")
+            kind = self.require(key, spec, "shape")
+            if kind not in SHAPES:
+                raise self.fail(f"{key}.shape", kind, f"one of {', '.join(SHAPES)}")
+            if kind == "plle-sim" and i > 1:
+                raise self.fail(
+                    f"{key}.shape", kind, "cylinder, box or tensor (plle-sim: links 1-2)"
+                )
+            if kind == "plle-sim":
+                m = float(spec.get("mass_kg", hip_masses[i]))
+                published = hip_masses[i]
+                if abs(m - published) > HIP_MASS_TOLERANCE * published:
+                    raise self.fail(
+                        f"{key}.mass_kg",
+                        spec["mass_kg"],
+                        f"the published housing's {published:.4g} kg (±1 %) with shape plle-sim; "
+                        "use shape tensor for another housing",
+                    )
+            else:
+                m = self.positive(f"{key}.mass_kg", self.require(key, spec, "mass_kg"), "kg")
+            if link in ("thigh", "shank"):
+                rng = self.interval(
+                    f"{key}.adjustment_range_m", self.require(key, spec, "adjustment_range_m"), "m"
+                )
+                if not rng.low <= a <= rng.high:
+                    raise self.fail(
+                        f"{key}.adjustment_range_m",
+                        [rng.low, rng.high],
+                        f"a range containing the nominal length_m {a:g} m",
+                    )
+                ranges[link] = rng
+            elif "adjustment_range_m" in spec:
+                raise self.fail(
+                    f"{key}.adjustment_range_m",
+                    spec["adjustment_range_m"],
+                    "no range: only thigh and shank are adjustable",
+                )
+            shapes.append(self.shape(key, kind, spec, m, a))
+            lengths.append(a)
+            masses.append(m)
+        return tuple(lengths), tuple(masses), tuple(shapes), ranges
+
+    def _check_prefixed(self, key: str, path: str, spec: dict) -> None:
+        try:
+            self.check_table(path, spec)
+        except DeviceFileError as exc:
+            raise self.fail("left." + exc.key, exc.value, exc.allowed) from None
+
+    def shape(self, key: str, kind: str, spec: dict, mass: float, a: float) -> LinkShape:
+        fraction = float(spec.get("com_fraction", 0.5))
+        if not 0.0 <= fraction <= 1.0:
+            raise self.fail(f"{key}.com_fraction", spec["com_fraction"], "a fraction in [0, 1]")
+        offset = tuple(float(x) for x in spec.get("com_offset_m", (0.0, 0.0)))
+        needed = {"cylinder": ("radius_m",), "box": ("width_m", "thickness_m")}.get(kind, ())
+        if kind == "tensor":
+            needed = ("inertia_kg_m2",)
+        for name in ("radius_m", "width_m", "thickness_m", "inertia_kg_m2"):
+            if name in spec and name not in needed:
+                raise self.fail(f"{key}.{name}", spec[name], f"no {name} with shape {kind}")
+        dims = {
+            n: self.positive(f"{key}.{n}", self.require(key, spec, n), "m")
+            for n in needed[:2]
+            if n != "inertia_kg_m2"
+        }
+        if kind == "plle-sim":
+            if "com_fraction" in spec or "com_offset_m" in spec:
+                raise self.fail(f"{key}.shape", kind, "no com_* keys with shape plle-sim")
+            return LinkShape(kind)
+        inertia = None
+        if kind == "tensor":
+            inertia = tuple(float(x) for x in self.require(key, spec, "inertia_kg_m2"))
+        shape = LinkShape(
+            kind,
+            radius=dims.get("radius_m"),
+            width=dims.get("width_m"),
+            thickness=dims.get("thickness_m"),
+            com_fraction=fraction,
+            com_offset=offset,
+            inertia=inertia,
+        )
+        reason = LinkInertia.physical_violation(shape.link(mass, a)) if kind == "tensor" else None
+        if reason is not None:
+            raise self.fail(f"{key}.inertia_kg_m2", list(inertia), f"a physical inertia ({reason})")
+        return shape
+
+    def joints(self, data: dict, section: str, prefix: str = "") -> tuple[JointSpec, ...]:
+        table = self.named(data, section, JOINTS, prefix)
+        out = []
+        for joint in JOINTS:
+            path = f"joints.{joint}"
+            key = prefix + path
+            spec = table[joint]
+            if prefix:
+                self._check_prefixed(key, path, {k: v for k, v in spec.items() if k != "actuator"})
+            else:
+                self.check_table(path, spec, ("actuator",))
+            actuated = self.require(key, spec, "actuated")
+            if actuated:
+                for name in ("stiffness_nm_per_rad", "damping_nms_per_rad"):
+                    if name in spec:
+                        raise self.fail(f"{key}.{name}", spec[name], "none on an actuated joint")
+                if "actuator" not in spec:
+                    raise self.fail(f"{key}.actuator", None, "an actuator table (actuated = true)")
+                out.append(JointSpec(True, self.actuator(f"{key}.actuator", spec["actuator"])))
+            else:
+                if "actuator" in spec:
+                    raise self.fail(
+                        f"{key}.actuator",
+                        "{…}",
+                        "no actuator on a passive joint (actuated = false)",
+                    )
+                k = self.positive(
+                    f"{key}.stiffness_nm_per_rad",
+                    spec.get("stiffness_nm_per_rad", 0.0),
+                    "N·m/rad",
+                    zero=True,
+                )
+                d = self.positive(
+                    f"{key}.damping_nms_per_rad",
+                    spec.get("damping_nms_per_rad", 0.0),
+                    "N·m·s/rad",
+                    zero=True,
+                )
+                out.append(JointSpec(False, None, k, d))
+        return tuple(out)
+
+    def actuator(self, key: str, spec: dict) -> ActuatorSpec:
+        path = _pattern(key.removeprefix("left."))
+        if not isinstance(spec, dict):
+            raise self.fail(key, spec, "a table")
+        known = _keys(path)
+        for name, value in spec.items():
+            if name not in known:
+                raise self.unknown(key, name, value, known, ())
+            self.check_kind(f"{key}.{name}", value, known[name])
+        values = {}
+        for name, k in known.items():
+            if k.required is True:
+                self.require(key, spec, name)
+            if name in spec:
+                values[_ACTUATOR_FIELDS[name]] = float(spec[name])
+        fields = {v: k for k, v in _ACTUATOR_FIELDS.items()}
+        try:
+            return ActuatorSpec(**values)
+        except ParameterError as exc:
+            name = fields.get(exc.field, exc.field)
+            raise self.fail(f"{key}.{name}", spec.get(name, exc.value), exc.allowed) from None
+
+    def braces(self, data: dict) -> BraceSpec:
+        table = data.get("braces", {})
+        if not isinstance(table, dict):
+            raise self.fail("braces", table, "a table")
+        self.check_table("braces", table, BRACE_NAMES)
+        values = {}
+        for name, field in _BRACE_FIELDS.items():
+            if name in table:
+                stiffness = "stiffness" in name
+                values[field] = self.positive(
+                    f"braces.{name}", table[name], _keys("braces")[name].unit, zero=not stiffness
+                )
+        positions = []
+        for brace in BRACE_NAMES:
+            spec = table.get(brace, {})
+            self.check_table(f"braces.{brace}", spec)
+            fraction = spec.get("position_fraction")
+            if fraction is not None and not 0.0 <= fraction <= 1.0:
+                raise self.fail(
+                    f"braces.{brace}.position_fraction", fraction, "a fraction in [0, 1]"
+                )
+            positions.append(None if fraction is None else float(fraction))
+        return BraceSpec(tuple(positions), **values)
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _published_hip_masses() -> tuple[float, float]:
+    values = {
+        r["name"]: float(r["value"])
+        for r in read_table("plle_sim_parameters.csv")
+        if r["side"] == "right"
+    }
+    return values["m1"], values["m2"]
+
+
+_LOCATION = re.compile(r"\(at line (\d+), column (\d+)\)")
+
+
+def parse_device(text: str, source: str = "<string>") -> Device:
+    """A `Device` from the text of a device file.
+
+    Raises:
+        DeviceFileError: Syntax error (line and column) or a key or value the schema refuses.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        message = str(exc)
+        match = _LOCATION.search(message)
+        line, column = (int(match[1]), int(match[2])) if match else (None, None)
+        problem = _LOCATION.sub("", message).strip()
+        raise DeviceFileError(source, None, None, problem, line=line, column=column) from None
+    device = _Reader(source).device(data)
+    from dataclasses import replace
+
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return replace(device, source_sha256=digest)
+
+
+def read_device(path: str | Path) -> Device:
+    """A `Device` from a device file (UTF-8 TOML); see `parse_device`."""
+    path = Path(path)
+    return parse_device(path.read_text(encoding="utf-8"), str(path))
+
+
+# -- writing ----------------------------------------------------------------------------------
+def _leg_values(device: Device) -> dict:
+    links = {}
+    for name, a, m, shape in zip(LINKS, device.lengths, device.masses, device.shapes, strict=True):
+        entry: dict = {"length_m": a}
+        if name == "thigh":
+            entry["adjustment_range_m"] = [device.thigh_range.low, device.thigh_range.high]
+        if name == "shank":
+            entry["adjustment_range_m"] = [device.shank_range.low, device.shank_range.high]
+        entry["mass_kg"] = m
+        entry["shape"] = shape.kind
+        if shape.kind == "cylinder":
+            entry["radius_m"] = shape.radius
+        if shape.kind == "box":
+            entry["width_m"] = shape.width
+            entry["thickness_m"] = shape.thickness
+        if shape.kind == "tensor":
+            entry["inertia_kg_m2"] = list(shape.inertia)
+        if shape.kind != "plle-sim":
+            entry["com_fraction"] = shape.com_fraction
+            if any(shape.com_offset):
+                entry["com_offset_m"] = list(shape.com_offset)
+        links[name] = entry
+    joints = {}
+    for name, spec in zip(JOINTS, device.joints, strict=True):
+        if spec.actuated:
+            act = spec.actuator
+            joints[name] = {
+                "actuated": True,
+                "actuator": {
+                    key: getattr(act, field)
+                    for key, field in _ACTUATOR_FIELDS.items()
+                    if getattr(act, field) is not None
+                },
+            }
+        else:
+            joints[name] = {
+                "actuated": False,
+                "stiffness_nm_per_rad": spec.stiffness,
+                "damping_nms_per_rad": spec.damping,
+            }
+    return {"links": links, "joints": joints}
+
+
+def device_values(device: Device) -> dict:
+    """The device as the nested plain data of its file (``metadata.json``, `device_toml`)."""
+    out: dict = {
+        "name": device.name,
+        "fits": {
+            "height_m": [device.height_range.low, device.height_range.high],
+            "leg_length_m": [device.leg_length_range.low, device.leg_length_range.high],
+        },
+        **_leg_values(device),
+        "braces": {
+            **{key: getattr(device.braces, field) for key, field in _BRACE_FIELDS.items()},
+            **{
+                brace: {"position_fraction": p}
+                for brace, p in zip(BRACE_NAMES, device.braces.positions, strict=True)
+                if p is not None
+            },
+        },
+    }
+    if device.left is not None:
+        out["left"] = _leg_values(device.left)
+        for link in ("thigh", "shank"):  # the left leg's ranges are the right one's
+            out["left"]["links"][link].pop("adjustment_range_m", None)
+    if device.source_sha256 is not None:
+        out["source_sha256"] = device.source_sha256
+    return out
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    value = float(value)
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return repr(value)
+
+
+def _toml_table(path: str, table: dict, lines: list[str]) -> None:
+    plain = {k: v for k, v in table.items() if not isinstance(v, dict)}
+    nested = {k: v for k, v in table.items() if isinstance(v, dict)}
+    if path and (plain or not nested):
+        lines.append("")
+        lines.append(f"[{path}]")
+    known = _keys(_pattern(path.removeprefix("left.")))
+    for key, value in plain.items():
+        spec = known.get(key)
+        comment = (
+            f"  # {spec.meaning}" + (f" [{spec.unit}]" if spec.unit != "-" else "") if spec else ""
+        )
+        lines.append(f"{key} = {_toml_value(value)}{comment}")
+    for key, value in nested.items():
+        _toml_table(f"{path}.{key}" if path else key, value, lines)
+
+
+HEADER = """\
+# prlle-pin device file (TOML). Units are in the key names; the README lists every key.
+# The description is the right leg's; the left leg mirrors it (y -> -y in each D-H frame)
+# unless a [left] table gives its own links/joints (laid over these, key by key).
+# Lengths a_i are the D-H link lengths of Table 2 at the nominal setting; the thigh and
+# shank links are set to the child's when the device is fitted (prlle device check --subject).
+"""
+
+
+def device_toml(device: Device, header: str = HEADER) -> str:
+    """The text of a device file describing ``device`` (reads back to an equal device)."""
+    values = device_values(device)
+    values.pop("source_sha256", None)
+    lines = [header.rstrip("\n")]
+    _toml_table("", values, lines)
+    return "\n".join(lines) + "\n"
+
+
+PAPER_HEADER = (
+    HEADER
+    + """\
+#
+# The paper's device (Sarajchi & Sirlantzis, Tables 2-3, Section 3.1) as this toolkit models it:
+# hip housings from PLLE-Sim, thigh and shank links solid cylinders, the foot a plate; a 100:1
+# drive with a 10 ms torque loop on hip frontal, hip sagittal, knee and ankle, no rotor inertia
+# and no torque or speed limit (inf), as in the paper's runs; the hip transverse joint passive.
+# The paper names no motor: k_t, R and efficiency are the example drive's (example_maxon.toml)
+# and enter only the electrical sizing numbers, never the dynamics. Read back, this file gives
+# results bit-identical to the built-in device.
+"""
+)
+
+
+def paper_template() -> str:
+    """``prlle device template``: the paper's device as a commented file."""
+    return device_toml(Device.paper(), PAPER_HEADER)
+
+
+__all__ = ["SCHEMA", "device_toml", "paper_template", "parse_device", "read_device"]
