@@ -23,8 +23,8 @@ from .errors import (
     ResultError,
     SimulationDivergedError,
 )
-from .model.anthropometry import Subject
 from .model.actuators import ActuatorSpec
+from .model.anthropometry import Subject
 from .model.device import Device
 from .model.dh import DHChain
 from .model.lumped import LumpedLeg

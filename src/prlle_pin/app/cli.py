@@ -51,6 +51,7 @@ def _add_source(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--sex", choices=SEXES, help="custom child: sex")
     group.add_argument("--height", type=float, help="custom child: height [m]")
     group.add_argument("--mass", type=float, help="custom child: body mass [kg]")
+    _add_device_option(parser)
     parser.add_argument(
         "--strict",
         action="store_true",
@@ -58,7 +59,39 @@ def _add_source(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_device_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--device",
+        metavar="FILE",
+        default=None,
+        help="the exoskeleton from a device file (prlle device template); with a child only "
+        "(default child boy10, the device's nominal setting)",
+    )
+
+
+def _device(args: argparse.Namespace):
+    """The device of ``--device FILE``, or None."""
+    path = getattr(args, "device", None)
+    if path is None:
+        return None
+    from ..model.device import Device
+
+    return Device.from_file(path)
+
+
+def _refuse_published_device(args: argparse.Namespace, source: object) -> None:
+    if getattr(args, "device", None) is not None and source in PUBLISHED_SETS:
+        raise ParameterError(
+            "--device",
+            args.device,
+            f"a child (--subject or --age/--sex/--height/--mass): the published set {source} "
+            "carries its own device",
+        )
+
+
 def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> ModelParameters:
+    if getattr(args, "device", None) is not None and default in PUBLISHED_SETS:
+        default = "boy10"
     custom = {k: getattr(args, k) for k in ("age", "sex", "height", "mass")}
     given = [k for k, v in custom.items() if v is not None]
     chosen = [k for k in ("params", "subject") if getattr(args, k)] + (["custom"] if given else [])
@@ -81,11 +114,13 @@ def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> Model
             raise ParameterError(
                 "model", None, "--params, --subject or --age/--sex/--height/--mass"
             )
+    _refuse_published_device(args, source)
+    device = _device(args)
     with warnings.catch_warnings():
         warnings.simplefilter(
             "ignore", InertiaRepairWarning
         )  # the repairs are reported from params.notes
-        return parameter_set(source, strict=args.strict)
+        return parameter_set(source, strict=args.strict, device=device)
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
@@ -289,24 +324,40 @@ def _assist_levels(text: str) -> list[float]:
     return levels
 
 
+#: The brace flags of ``simulate active``: flag, unit, the paper device's value.
+_BRACE_FLAGS = (
+    ("--translational-stiffness", "N/m", 5.0e3),
+    ("--rotational-stiffness", "N·m/rad", 50.0),
+    ("--translational-damping", "N·s/m", 50.0),
+    ("--rotational-damping", "N·m·s/rad", 0.5),
+)
+
+
+def _brace_compliance(args: argparse.Namespace, params: ModelParameters):
+    """The device's brace compliance with the flags given on the command line laid over it."""
+    from ..model.parameters import device_of
+    from ..sim.compliant import BraceCompliance
+
+    spec = device_of(params).braces
+    values = {}
+    for flag, _unit, _default in _BRACE_FLAGS:
+        name = flag.removeprefix("--").replace("-", "_")
+        given = getattr(args, name)
+        values[name] = getattr(spec, name) if given is None else given
+    return BraceCompliance(**values)
+
+
 def _cmd_simulate_active(args: argparse.Namespace) -> int:
     from ..results.metrics import active_metrics, level_key, levels_metrics
     from ..results.plots import figure7
+    from ..results.sizing import figure_torque_speed
     from ..sim.active import simulate_active
-    from ..sim.actuator import ActuatorModel
-    from ..sim.compliant import BraceCompliance
     from ..sim.misalignment import parse_misalignment
 
     levels = _assist_levels(args.assist)
     offsets = parse_misalignment(args.misalignment)
-    compliance = BraceCompliance(
-        translational_stiffness=args.translational_stiffness,
-        rotational_stiffness=args.rotational_stiffness,
-        translational_damping=args.translational_damping,
-        rotational_damping=args.rotational_damping,
-    )
-    actuator_model = ActuatorModel(time_constant=args.time_constant)
     params = _source(args)
+    compliance = _brace_compliance(args, params)
     gait = _gait(args)
     results = []
     for level in levels:
@@ -317,7 +368,7 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
             plant=args.plant,
             braces=args.braces,
             actuator=args.actuator,
-            actuator_model=actuator_model,
+            time_constant=args.time_constant,
             compliance=compliance,
             misalignment=offsets,
             duration=args.duration,
@@ -346,6 +397,9 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
         write_file(tmp / "metrics.json", to_json(metrics.to_json()))
         if not args.no_plots:
             figure7(results, tmp)
+            for result in results:
+                key = level_key(result.metadata["assist"])
+                figure_torque_speed(result, tmp if len(results) == 1 else tmp / f"assist_{key}")
     for key, m in per_level.items():
         power = m.peak_actuator_power_w["right"]
         row = ", ".join(f"{j} {power[j]:.2f}" for j in ACTUATED_JOINTS)
@@ -378,10 +432,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     labels = [s if isinstance(s, str) else s.name for s in sources]
     if len(set(labels)) != len(labels):
         raise ParameterError("children", labels, "unique names")
+    for source in sources:
+        _refuse_published_device(args, source)
+    device = _device(args)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaRepairWarning)
         for source in sources:  # a child the device cannot fit fails here, before any run
-            parameter_set(source)
+            parameter_set(source, device=device)
     kwargs = {
         "plant": args.plant,
         "braces": args.braces,
@@ -390,7 +447,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "duration": args.duration,
     }
     specs = [
-        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs})
+        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs}, device)
         for label, source in zip(labels, sources, strict=True)
         for c in levels
     ]
@@ -445,7 +502,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-_SOURCE_OPTIONS = ("params", "subject", "age", "sex", "height", "mass")
+_SOURCE_OPTIONS = ("params", "subject", "age", "sex", "height", "mass", "device")
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
@@ -583,16 +640,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
     )
-    p.add_argument("--time-constant", type=float, default=0.01, help="actuator lag [s]")
+    p.add_argument(
+        "--time-constant",
+        type=float,
+        default=None,
+        help="actuator lag [s]; overrides the device's (the paper's: 0.01)",
+    )
     p.add_argument(
         "--misalignment",
         default=None,
         help="joint=offset [m] pairs, e.g. hip_frontal=0.02,knee=0.01",
     )
-    p.add_argument("--translational-stiffness", type=float, default=5.0e3, help="[N/m]")
-    p.add_argument("--rotational-stiffness", type=float, default=50.0, help="[N·m/rad]")
-    p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
-    p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
+    for flag, unit, default in _BRACE_FLAGS:
+        p.add_argument(
+            flag,
+            type=float,
+            default=None,
+            help=f"compliant braces [{unit}]; overrides the device's (the paper's: {default:g})",
+        )
     _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
     p.add_argument(
         "--settle", type=float, default=10.0, help="metrics use t ≥ settle [s] (after start-up)"
@@ -617,6 +682,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
     )
     p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
+    _add_device_option(p)
     p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
     p.add_argument("--settle", type=float, default=10.0, help="metrics use t ≥ settle [s]")
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")

@@ -16,6 +16,7 @@ with its line and column, anything else naming the key, the value and what is al
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import math
 import re
@@ -691,3 +692,22 @@ def paper_template() -> str:
 
 
 __all__ = ["SCHEMA", "device_toml", "paper_template", "parse_device", "read_device"]
+
+
+def device_from_values(values: dict, source: str = "metadata.json") -> Device:
+    """A `Device` from the plain data of `device_values` (e.g. a run's ``metadata.json``).
+
+    Raises:
+        DeviceFileError: The data is not a valid device description.
+    """
+    data = copy.deepcopy({k: v for k, v in values.items() if k != "source_sha256"})
+    for legs in (data, data.get("left", {})):  # JSON has no inf: metadata writes the limits null
+        for joint in legs.get("joints", {}).values():
+            act = joint.get("actuator") if isinstance(joint, dict) else None
+            for key in ("continuous_torque_nm", "peak_torque_nm", "max_speed_rad_s"):
+                if isinstance(act, dict) and key in act and act[key] is None:
+                    act[key] = math.inf
+    device = _Reader(source).device(data)
+    from dataclasses import replace
+
+    return replace(device, source_sha256=values.get("source_sha256"))

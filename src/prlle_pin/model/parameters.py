@@ -223,8 +223,9 @@ def _child_links(subject: Subject, lengths: tuple[float, ...]) -> list[LinkInert
     return links
 
 
-def _subject_set(subject: Subject, strict: bool) -> ModelParameters:
-    device = Device.paper().fit(subject)
+def _subject_set(subject: Subject, strict: bool, device: Device | None = None) -> ModelParameters:
+    base = Device.paper() if device is None else device
+    device = base.fit(subject)
     with warnings.catch_warnings():  # the repair is recorded in the notes below
         warnings.simplefilter("ignore", InertiaRepairWarning)
         hips = _published_set("plle-sim", strict)
@@ -232,15 +233,23 @@ def _subject_set(subject: Subject, strict: bool) -> ModelParameters:
         f"{subject.name}: device thigh link set to {device.lengths[2] * 1000:.1f} mm, shank link "
         f"(knee to ankle axis) to {device.lengths[3] * 1000:.1f} mm; hip links 1-2 from PLLE-Sim.",
     ]
+    if device.name != "paper" or device.source_sha256 is not None:
+        notes.append(
+            f"device {device.name!r}"
+            + (
+                f" from a file (SHA-256 {device.source_sha256[:12]}…)"
+                if device.source_sha256
+                else ""
+            )
+        )
     legs = {}
     for side in SIDES:
         hip_links = hips.leg(side).exo[:2]
-        exo = device.link_inertias(hip_links)
-        child = _child_links(subject, device.lengths)
+        lengths = device.leg(side).lengths
+        exo = device.link_inertias(hip_links, side)
+        child = _child_links(subject, lengths)
         lumped = [e + c for e, c in zip(exo, child, strict=True)]
-        leg = LegParameters(
-            side, dh_table(side, device.lengths), tuple(exo), tuple(child), tuple(lumped)
-        )
+        leg = LegParameters(side, dh_table(side, lengths), tuple(exo), tuple(child), tuple(lumped))
         leg.validate(subject.name)
         legs[side] = leg
     return ModelParameters(
@@ -248,13 +257,18 @@ def _subject_set(subject: Subject, strict: bool) -> ModelParameters:
     )
 
 
-def parameter_set(source: str | Subject = "plle-sim", *, strict: bool = False) -> ModelParameters:
+def parameter_set(
+    source: str | Subject = "plle-sim", *, strict: bool = False, device: Device | None = None
+) -> ModelParameters:
     """Build a parameter set.
 
     Args:
         source: ``"paper"``, ``"plle-sim"``, a preset name (``"girl8"``, ``"boy10"``,
             ``"boy12"``) or a `Subject`.
         strict: Refuse (raise `InertiaError`) instead of repairing the published link-1 inertia.
+        device: The exoskeleton the child wears (e.g. ``Device.from_file(path)``); default the
+            paper's. The published sets carry their own device: giving one with them is an
+            error.
 
     Returns:
         The validated `ModelParameters`.
@@ -264,12 +278,20 @@ def parameter_set(source: str | Subject = "plle-sim", *, strict: bool = False) -
         DeviceFitError: The device cannot be adjusted to the subject.
         InertiaError: A link is not a physical rigid body.
     """
+    if device is not None and not isinstance(device, Device):
+        raise ParameterError("device", device, "a Device (e.g. Device.from_file(path)) or None")
     if isinstance(source, Subject):
-        return _subject_set(source, strict)
+        return _subject_set(source, strict, device)
     if source in PUBLISHED_SETS:
+        if device is not None:
+            raise ParameterError(
+                "device",
+                device.name,
+                f"no device with the published set {source!r}: it carries its own (use a child)",
+            )
         return _published_set(source, strict)
     if source in PRESETS:
-        return _subject_set(Subject.preset(source), strict)
+        return _subject_set(Subject.preset(source), strict, device)
     valid = ", ".join((*PUBLISHED_SETS, *PRESETS))
     raise ParameterError("params", source, f"one of {valid}, or a Subject")
 
@@ -294,3 +316,8 @@ def known_set(name: object, subject: object = None) -> bool:
 def as_parameters(source: ModelParameters | str | Subject) -> ModelParameters:
     """``source`` itself if it is a `ModelParameters`, else `parameter_set(source)`."""
     return source if isinstance(source, ModelParameters) else parameter_set(source)
+
+
+def device_of(params: ModelParameters) -> Device:
+    """The device a set's model carries: its fitted device, or the paper's for published sets."""
+    return params.device if params.device is not None else Device.paper()

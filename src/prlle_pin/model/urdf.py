@@ -118,12 +118,22 @@ def _link_entries(leg: LegParameters, tree: str) -> list[dict]:
     return entries
 
 
-def brace_placements(leg: LegParameters) -> list[dict]:
-    """Brace frames in their segment's joint frame: at the child's CoM along the link, D–H axes."""
+def brace_placements(leg: LegParameters, positions=None) -> list[dict]:
+    """Brace frames in their segment's joint frame, D–H axes.
+
+    Args:
+        leg: The leg.
+        positions: Per brace (thigh, shank, foot), its place along the link from the proximal
+            joint as a fraction of the link length [-], or None: at the child's CoM (default).
+    """
     braces = []
-    for name, i in BRACES:
+    for k, (name, i) in enumerate(BRACES):
         row, child = leg.dh[i], leg.child[i]
-        x = row.a + float(child.com[0]) if child.mass > 0.0 else row.a / 2.0
+        fraction = None if positions is None else positions[k]
+        if fraction is not None:
+            x = fraction * row.a
+        else:
+            x = row.a + float(child.com[0]) if child.mass > 0.0 else row.a / 2.0
         braces.append(
             {
                 "name": f"{name}_brace",
@@ -146,6 +156,7 @@ def description(params: ModelParameters, kind: str) -> dict:
         "lumped": ("lumped",),
     }[kind]
     base_rpy = [float(v) for v in pin.rpy.matrixToRpy(R_PELVIS_DH0)]
+    positions = None if params.device is None else params.device.braces.positions
     entries = []
     for side in SIDES:
         leg = params.leg(side)
@@ -157,7 +168,7 @@ def description(params: ModelParameters, kind: str) -> dict:
                     "base_rpy": base_rpy,
                     "material": {"exo": "exoskeleton", "child": "child", "lumped": "lumped"}[tree],
                     "links": _link_entries(leg, tree),
-                    "braces": brace_placements(leg) if tree in ("exo", "child") else [],
+                    "braces": brace_placements(leg, positions) if tree in ("exo", "child") else [],
                 }
             )
     width = 2.0 * params.leg("right").lengths[0]

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..naming import ACTUATED_JOINTS, BRACE_NAMES, JOINTS, SIDES, brace_column
 from ..sim.result import SimulationResult
+from .sizing import ActuatorSizing, actuator_sizing
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,8 @@ class ActiveMetrics(_Record):
         default=None, metadata={"optional": True}
     )
     warnings: tuple[str, ...] = field(default=(), metadata={"optional": True})
+    #: side → actuated joint → what its motor must deliver (`results.sizing`).
+    actuator_sizing: ActuatorSizing | None = field(default=None, metadata={"optional": True})
 
     def to_json(self) -> dict:
         """The file's layout; ``warnings`` only when there are any."""
@@ -284,6 +287,7 @@ def active_metrics(
         child_torque_nm=torque_stats(result, "tau_child", settle),
         child_rms_tracking_error_deg=child,
         warnings=tuple(warnings),
+        actuator_sizing=actuator_sizing(result, settle),
     )
 
 
@@ -363,7 +367,9 @@ class LevelsMetrics(_Record):
             "peak_actuator_power_w": {
                 k: m.peak_actuator_power_w.to_json() for k, m in self.levels.items()
             },
-            "peak_brace_force_n": {k: m.peak_brace_force_n.to_json() for k, m in self.levels.items()},
+            "peak_brace_force_n": {
+                k: m.peak_brace_force_n.to_json() for k, m in self.levels.items()
+            },
             **self.comparison.to_json(),
             "levels": {k: m.to_json() for k, m in self.levels.items()},
         }
@@ -373,9 +379,7 @@ def levels_metrics(
     results: Sequence[SimulationResult], settle: float = 10.0, warnings: Sequence[str] = ()
 ) -> LevelsMetrics:
     """Each level's `ActiveMetrics` and their `AssistComparison` against the first level."""
-    levels = {
-        level_key(r.metadata["assist"]): active_metrics(r, settle, warnings) for r in results
-    }
+    levels = {level_key(r.metadata["assist"]): active_metrics(r, settle, warnings) for r in results}
     return LevelsMetrics(
         tuple(float(r.metadata["assist"]) for r in results),
         float(settle),

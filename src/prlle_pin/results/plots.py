@@ -51,8 +51,12 @@ def figure6(result: SimulationResult, directory: str | Path) -> list[Path]:
     """Write fig6A_joint_angles.png, fig6B_torques.png, fig6C_brace_forces.png, fig6D_foot.png."""
     out = Path(directory)
     paths = [
-        save_figure(_joint_grid(result, "q", "angle [deg]", "q_desired"), out / "fig6A_joint_angles.png"),
-        save_figure(_joint_grid(result, "tau_exo", "torque [N·m]", None), out / "fig6B_torques.png"),
+        save_figure(
+            _joint_grid(result, "q", "angle [deg]", "q_desired"), out / "fig6A_joint_angles.png"
+        ),
+        save_figure(
+            _joint_grid(result, "tau_exo", "torque [N·m]", None), out / "fig6B_torques.png"
+        ),
     ]
     fig, axes = subplots(len(BRACE_NAMES), 2, figsize=(11, 7), sharex=True)
     for c, side in enumerate(SIDES):

@@ -80,8 +80,12 @@ def summary_rows(
             for brace in BRACE_NAMES:
                 row[f"peak_brace_force_n.{brace}"] = forces[brace]
             for joint in ACTUATED_JOINTS:
-                row[f"child_torque_max_reduction_pct.{joint}"] = comparison.child_torque_max_reduction_pct[key][side][joint]
-                row[f"child_torque_rms_reduction_nm.{joint}"] = comparison.child_torque_rms_reduction_nm[key][side][joint]
+                row[f"child_torque_max_reduction_pct.{joint}"] = (
+                    comparison.child_torque_max_reduction_pct[key][side][joint]
+                )
+                row[f"child_torque_rms_reduction_nm.{joint}"] = (
+                    comparison.child_torque_rms_reduction_nm[key][side][joint]
+                )
             rows.append(row)
     return rows
 

@@ -28,10 +28,18 @@ import pinocchio as pin
 from .._version import __version__
 from ..errors import ParameterError
 from ..model.anthropometry import Subject
-from ..model.parameters import ModelParameters, as_parameters
+from ..model.parameters import ModelParameters, as_parameters, device_of
 from ..naming import ACTUATED_JOINTS, JOINTS, SIDES
 from .actuator import ActuatorBank, ActuatorModel, TorquePID
 from .control import ComputedTorqueController
+from .drives import (
+    actuator_models,
+    device_metadata,
+    motor_mask,
+    passive_springs,
+    reflected_inertia,
+    used_device,
+)
 from .engine import (
     RunLog,
     assemble_result,
@@ -95,8 +103,9 @@ def simulate_active(
     kd: float | np.ndarray | None = None,
     child_kp: float | np.ndarray | None = None,
     child_kd: float | np.ndarray | None = None,
-    transverse_stiffness: float = 100.0,
-    transverse_damping: float = 0.5,
+    transverse_stiffness: float | None = None,
+    transverse_damping: float | None = None,
+    time_constant: float | None = None,
     progress: bool = False,
 ) -> SimulationResult:
     """Run the active-user scenario at assist fraction ``assist``.
@@ -109,9 +118,12 @@ def simulate_active(
         plant: ``"coupled"`` or ``"lumped"``.
         braces: ``"rigid"`` (6D welds) or ``"compliant"`` (6D spring–dampers), coupled plant.
         actuator: ``"ideal"`` (τ_exo = τ_ref) or ``"pid"`` (lag + torque PID).
-        actuator_model: Motor, gear and driver (default `ActuatorModel()`).
-        pid: Torque PID (default `TorquePID.imc` of the actuator, λ = 10 ms).
-        compliance: A `BraceCompliance` for compliant braces (default values in `compliant.py`).
+        actuator_model: Motor, gear and driver shared by every motor; default: each actuated
+            joint's own drive from the set's device (`Device` joints; the paper's device for
+            the published sets: 10 ms lag, no rotor inertia, no limits).
+        pid: Torque PID (default `TorquePID.imc` of each actuator, λ = 10 ms).
+        compliance: A `BraceCompliance` for compliant braces (default: the device's brace
+            compliance, for the paper's device the values in `compliant.py`).
         misalignment: {joint: offset [m]} or ``"hip_frontal=0.02,…"``; needs compliant braces.
         duration: Simulated time [s].
         dt: RK4 step [s]; default 0.01 s, or the largest of 0.005, 0.0025, 0.002, 0.001, … s
@@ -122,8 +134,10 @@ def simulate_active(
         child_kp: The child's proportional gain(s) [1/s²]; default ``kp``.
         child_kd: The child's derivative gain(s) [1/s]; default 2√child_kp.
         transverse_stiffness: Spring holding the device's passive hip transverse joint at 0
-            [N·m/rad].
-        transverse_damping: Its damper [N·m·s/rad].
+            [N·m/rad]; default the device's (100 for the paper's). Other passive joints of a
+            device file keep their own springs.
+        transverse_damping: Its damper [N·m·s/rad]; default the device's (0.5).
+        time_constant: Overrides every actuator's torque-loop lag [s] (default the device's).
         progress: Show a progress bar.
 
     Returns:
@@ -160,28 +174,51 @@ def simulate_active(
     sim = LumpedPlant(params)
     nv = sim.model.nv
     idx = sim.index
-    # the controllers' internal model knows no motor inertia, whatever the plant has
+    motor = motor_mask(params, idx, nv)
+    n_motor = int(motor.sum())
+    idle = ~motor
+    if time_constant is not None and actuator_model is not None:
+        raise ParameterError("time_constant", time_constant, "None when actuator_model is given")
+    if actuator_model is not None:
+        act_models = [actuator_model] * n_motor
+        arm = np.where(motor, actuator_model.reflected_inertia, 0.0)
+    else:
+        act_models = actuator_models(params, idx, nv, time_constant)
+        arm = reflected_inertia(params, idx, nv)
+    # the controllers' internal model: the lumped legs and the device's own rotors (a drive's
+    # reflected inertia N²J_m is known to its designer; zero for the paper's device)
     internal = pin.Model(sim.model)
+    if np.any(arm):
+        internal.armature = internal.armature + arm
     device_ctc = ComputedTorqueController(internal, kp, kd)
     child_ctc = (
         device_ctc
         if child_kp is None and child_kd is None
         else ComputedTorqueController(internal, kp if child_kp is None else child_kp, child_kd)
     )
-    motor = np.zeros(nv, dtype=bool)
-    for s, _side in enumerate(SIDES):
-        for j, joint in enumerate(JOINTS):
-            motor[idx[5 * s + j]] = joint in ACTUATED
-    n_motor = int(motor.sum())
-    idle = ~motor
-
-    act_model = actuator_model or ActuatorModel()
+    shared = act_models[0] if len(set(act_models)) == 1 else None
     bank = None
     if actuator == "pid":
-        bank = ActuatorBank(n_motor, act_model, pid or TorquePID.imc(act_model))
+        if pid is not None:
+            pids = pid
+        elif shared is not None:
+            pids = TorquePID.imc(shared)
+        else:
+            pids = [TorquePID.imc(m) for m in act_models]
+        bank = ActuatorBank(n_motor, act_models if shared is None else shared, pids)
         rate = bank.fastest_rate()
         dt = _step(dt, requested, 2.5 / rate, f"the actuator loop (fastest rate {rate:.3g}/s)")
 
+    if compliance is None and braces == "compliant":
+        from .compliant import BraceCompliance
+
+        spec = device_of(params).braces
+        compliance = BraceCompliance(
+            spec.translational_stiffness,
+            spec.rotational_stiffness,
+            spec.translational_damping,
+            spec.rotational_damping,
+        )
     if plant == "coupled":
         target = make_plant(params, plant, braces, compliance, offsets)
         if braces == "compliant":
@@ -192,23 +229,30 @@ def simulate_active(
     model = target.model
     ex, cx = joint_maps(idx, target)
     diverged = divergence_handler(target.index, target.child_index)
-    if act_model.rotor_inertia:
-        model.armature[ex[motor]] += act_model.reflected_inertia
+    if np.any(arm):  # the rotors are part of the plant
+        armature = np.array(model.armature)
+        armature[ex] += arm
+        model.armature = armature
     tau_full = np.zeros(model.nv)
     n = int(round(duration / dt))
     qd, vd, ad = desired_grid(gait, idx, n, dt, nv)
-    for name, value in (
-        ("transverse_stiffness", transverse_stiffness),
-        ("transverse_damping", transverse_damping),
+    spring, damper = passive_springs(params, idx, nv)
+    transverse = idx[[5 * s + JOINTS.index("hip_transverse") for s in range(len(SIDES))]]
+    for name, value, values in (
+        ("transverse_stiffness", transverse_stiffness, spring),
+        ("transverse_damping", transverse_damping, damper),
     ):
+        if value is None:
+            continue
         if not (np.isfinite(value) and value >= 0.0):
             raise ParameterError(name, value, "a non-negative number")
+        values[transverse] = value
 
     def f(q, v, s, j):
         qe, ve = q[ex], v[ex]
         tau_ref = assist * device_ctc(qe, ve, qd[j], vd[j], ad[j])
         tau_ref[idle] = 0.0
-        tau_exo = -transverse_stiffness * qe - transverse_damping * ve
+        tau_exo = -spring * qe - damper * ve
         tau_exo[motor] = 0.0
         if bank is None:
             tau_exo[motor] = tau_ref[motor]
@@ -248,8 +292,12 @@ def simulate_active(
         "compliance": asdict(coupled.compliance) if hasattr(coupled, "compliance") else None,
         "misalignment_m": offsets,
         "actuator": actuator,
-        "actuator_model": asdict(act_model),
+        "actuator_model": asdict(shared) if shared else [asdict(m) for m in act_models],
         "pid": asdict(bank.pid) if bank else None,
+        "device": device_metadata(
+            used_device(params, time_constant, compliance if braces == "compliant" else None)
+        ),
+        "gait_period_s": float(gait.period) if hasattr(gait, "period") else None,
         "transverse_spring": [transverse_stiffness, transverse_damping],
         "kp": device_ctc.kp.tolist(),
         "kd": device_ctc.kd.tolist(),

@@ -18,6 +18,7 @@ its joint (Pinocchio's ``armature``); it is zero by default, as in the paper's m
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,14 +106,36 @@ class ActuatorBank:
 
     Args:
         n: Number of actuators.
-        actuator: The model shared by all of them.
-        pid: The torque controller shared by all of them.
+        actuator: The model shared by all of them, or one per actuator.
+        pid: The torque controller shared by all of them, or one per actuator.
     """
 
-    def __init__(self, n: int, actuator: ActuatorModel, pid: TorquePID) -> None:
+    def __init__(
+        self,
+        n: int,
+        actuator: ActuatorModel | Sequence[ActuatorModel],
+        pid: TorquePID | Sequence[TorquePID],
+    ) -> None:
         self.n = n
-        self.actuator = actuator
-        self.pid = pid
+        actuators = [actuator] * n if isinstance(actuator, ActuatorModel) else list(actuator)
+        pids = [pid] * n if isinstance(pid, TorquePID) else list(pid)
+        if len(actuators) != n or len(pids) != n:
+            raise ParameterError("actuators", len(actuators), f"{n} actuator models and PIDs")
+        self.actuators, self.pids = tuple(actuators), tuple(pids)
+        self.actuator, self.pid = actuators[0], pids[0]
+        # one shared model keeps scalars (today's arithmetic); several give per-joint arrays
+        shared = len(set(self.actuators)) == 1 and len(set(self.pids)) == 1
+
+        def values(items, name):
+            return (
+                getattr(items[0], name) if shared else np.array([getattr(x, name) for x in items])
+            )
+
+        self._time_constant = values(self.actuators, "time_constant")
+        self._limit = values(self.actuators, "torque_limit")
+        self._kp, self._ki = values(self.pids, "kp"), values(self.pids, "ki")
+        self._kd, self._cutoff = values(self.pids, "kd"), values(self.pids, "derivative_cutoff")
+        self._has_kd = bool(np.any(self._kd))
 
     @property
     def state_size(self) -> int:
@@ -121,44 +144,50 @@ class ActuatorBank:
 
     def torque(self, state: np.ndarray) -> np.ndarray:
         """Delivered joint torques τ_exo [N·m] (saturated at the torque limit)."""
-        limit = self.actuator.torque_limit
+        limit = self._limit
         return np.clip(state[: self.n], -limit, limit)
 
     def derivative(self, state: np.ndarray, tau_ref: np.ndarray) -> np.ndarray:
         """d(state)/dt for reference torques ``tau_ref`` [N·m]."""
-        n, pid, act = self.n, self.pid, self.actuator
+        n = self.n
         tau, integral, filt = state[:n], state[n : 2 * n], state[2 * n :]
         error = tau_ref - self.torque(state)
-        if pid.kd:
-            derivative = pid.derivative_cutoff * (error - filt)
-            u = pid.kp * error + pid.ki * integral + pid.kd * derivative
+        if self._has_kd:
+            derivative = self._cutoff * (error - filt)
+            u = self._kp * error + self._ki * integral + self._kd * derivative
         else:  # no derivative action: the filter state stays at rest
             derivative = np.zeros(n)
-            u = pid.kp * error + pid.ki * integral
-        limit = act.torque_limit
+            u = self._kp * error + self._ki * integral
+        limit = self._limit
         saturated = np.abs(u) > limit
         u = np.clip(u, -limit, limit)
         # conditional integration: no wind-up while the command is saturated in the error's sense
         integrate = ~(saturated & (np.sign(u) == np.sign(error)))
         return np.concatenate(
-            [(u - tau) / act.time_constant, np.where(integrate, error, 0.0), derivative]
+            [(u - tau) / self._time_constant, np.where(integrate, error, 0.0), derivative]
         )
 
     def fastest_rate(self) -> float:
-        """Largest eigenvalue magnitude of the linear loop [1/s] (for the step-size check)."""
-        act, pid = self.actuator, self.pid
-        t = act.time_constant
-        a = np.array(
-            [
-                [-(1.0 + pid.kp + pid.kd * pid.derivative_cutoff) / t, pid.ki / t, 0.0],
-                [-1.0, 0.0, 0.0],
-                [-pid.derivative_cutoff, 0.0, -pid.derivative_cutoff],
-            ]
+        """Largest eigenvalue magnitude of the linear loops [1/s] (for the step-size check)."""
+        return max(
+            _loop_rate(act, pid) for act, pid in set(zip(self.actuators, self.pids, strict=True))
         )
-        a[0, 2] = -pid.kd * pid.derivative_cutoff / t
-        if not pid.kd:
-            a = a[:2, :2]
-        return float(np.max(np.abs(np.linalg.eigvals(a))))
+
+
+def _loop_rate(act: ActuatorModel, pid: TorquePID) -> float:
+    """Largest eigenvalue magnitude of one actuator's linear loop [1/s]."""
+    t = act.time_constant
+    a = np.array(
+        [
+            [-(1.0 + pid.kp + pid.kd * pid.derivative_cutoff) / t, pid.ki / t, 0.0],
+            [-1.0, 0.0, 0.0],
+            [-pid.derivative_cutoff, 0.0, -pid.derivative_cutoff],
+        ]
+    )
+    a[0, 2] = -pid.kd * pid.derivative_cutoff / t
+    if not pid.kd:
+        a = a[:2, :2]
+    return float(np.max(np.abs(np.linalg.eigvals(a))))
 
 
 def step_response(

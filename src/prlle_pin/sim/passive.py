@@ -17,6 +17,7 @@ from ..model.anthropometry import Subject
 from ..model.parameters import ModelParameters, as_parameters
 from ..naming import SIDES
 from .control import ComputedTorqueController
+from .drives import device_metadata, reflected_inertia, used_device
 from .engine import (
     RunLog,
     assemble_result,
@@ -107,6 +108,11 @@ def simulate_passive(
 
         gait = GaitTrajectory.paper()
     sim = LumpedPlant(params)
+    # the device's rotors (N²J_m at its actuated joints; none for the paper's device) are part of
+    # the plant and known to its controller
+    arm = reflected_inertia(params, sim.index, sim.model.nv)
+    if np.any(arm):
+        sim.model.armature = sim.model.armature + arm
     ctc = ComputedTorqueController(sim.model, kp, kd)
     n = int(round(duration / dt))
     nv = sim.model.nv
@@ -122,6 +128,10 @@ def simulate_passive(
     target = sim if plant == "lumped" else make_plant(params, plant, "rigid")
     # exoskeleton joint j of the lumped model order lives at ex[j] of the plant's model
     ex, cx = joint_maps(idx, target)
+    if np.any(arm) and target is not sim:
+        armature = np.array(target.model.armature)
+        armature[ex] += arm
+        target.model.armature = armature
     tau_full = np.zeros(target.model.nv)
 
     def f(x, xv, _s, j):
@@ -152,6 +162,8 @@ def simulate_passive(
         "disturbance": asdict(disturbance) if disturbance else None,
         "seed": disturbance.seed if disturbance else None,
         "gait": getattr(gait, "description", "paper"),
+        "gait_period_s": float(gait.period) if hasattr(gait, "period") else None,
+        "device": device_metadata(used_device(params)),
         "package_version": __version__,
         "notes": list(params.notes),
     }

@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from ..errors import InertiaRepairWarning, ParameterError, PrlleError
 from ..model.anthropometry import Subject
+from ..model.device import Device
 from ..sim.result import SimulationResult
 
 SCENARIOS = ("passive", "active")
@@ -34,12 +35,15 @@ class RunSpec:
         scenario: ``"passive"`` or ``"active"``.
         source: A parameter-set name (``"plle-sim"``, ``"boy10"``, …) or a `Subject`.
         kwargs: Keyword arguments of the scenario's function (``assist`` for active runs).
+        device: The exoskeleton (a picklable `Device`, e.g. from a device file); None: the
+            paper's (refused with a published set, which carries its own).
     """
 
     name: str
     scenario: str
     source: str | Subject
     kwargs: dict = field(default_factory=dict)
+    device: Device | None = None
 
     def __post_init__(self) -> None:
         if self.scenario not in SCENARIOS:
@@ -55,7 +59,7 @@ def run_spec(spec: RunSpec) -> tuple[SimulationResult, float]:
         warnings.simplefilter(
             "ignore", InertiaRepairWarning
         )  # the published sets' link-1 repair note
-        params = parameter_set(spec.source)
+        params = parameter_set(spec.source, device=spec.device)
     if spec.scenario == "passive":
         from ..sim.passive import simulate_passive
 
