@@ -185,8 +185,9 @@ def schema_markdown() -> str:
 class _Reader:
     """Checks one parsed file against `SCHEMA` and builds the `Device`."""
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, nominal: bool = True) -> None:
         self.source = source
+        self.nominal = nominal  # False: a fitted device (metadata), lengths set to a child
 
     def fail(self, key: str, value: object, allowed: str) -> DeviceFileError:
         return DeviceFileError(self.source, key, value, allowed)
@@ -354,7 +355,7 @@ class _Reader:
                 rng = self.interval(
                     f"{key}.adjustment_range_m", self.require(key, spec, "adjustment_range_m"), "m"
                 )
-                if not rng.low <= a <= rng.high:
+                if self.nominal and not rng.low <= a <= rng.high:
                     raise self.fail(
                         f"{key}.adjustment_range_m",
                         [rng.low, rng.high],
@@ -697,6 +698,9 @@ __all__ = ["SCHEMA", "device_toml", "paper_template", "parse_device", "read_devi
 def device_from_values(values: dict, source: str = "metadata.json") -> Device:
     """A `Device` from the plain data of `device_values` (e.g. a run's ``metadata.json``).
 
+    The data may describe a fitted device (thigh and shank lengths set to a child's, which
+    need not be the nominal lengths inside the adjustment ranges).
+
     Raises:
         DeviceFileError: The data is not a valid device description.
     """
@@ -707,7 +711,7 @@ def device_from_values(values: dict, source: str = "metadata.json") -> Device:
             for key in ("continuous_torque_nm", "peak_torque_nm", "max_speed_rad_s"):
                 if isinstance(act, dict) and key in act and act[key] is None:
                     act[key] = math.inf
-    device = _Reader(source).device(data)
+    device = _Reader(source, nominal=False).device(data)
     from dataclasses import replace
 
     return replace(device, source_sha256=values.get("source_sha256"))
