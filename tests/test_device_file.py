@@ -94,7 +94,7 @@ def test_link_mass_changes_gravity_by_its_weight_times_lever():
     assert abs(delta[2]) > 0.1  # the hip sagittal joint feels it
 
 
-@pytest.mark.parametrize("scenario", ["passive", "active"])
+@pytest.mark.parametrize("scenario", ["passive", "passive-coupled", "active"])
 def test_rotor_inertia_adds_n2jm_times_acceleration_on_a_fast_gait(scenario):
     """A heavier knee rotor raises the knee torque by N²J_m·q̈, at its peak and everywhere."""
     from prlle_pin.sim.gait import GaitTrajectory
@@ -109,6 +109,8 @@ def test_rotor_inertia_adds_n2jm_times_acceleration_on_a_fast_gait(scenario):
         params = parameter_set("boy10", device=device)
         if scenario == "passive":
             return simulate_passive(params, gait=gait, duration=4.0, dt=0.002)
+        if scenario == "passive-coupled":  # the rotor sits on the device's tree
+            return simulate_passive(params, gait=gait, plant="coupled", duration=4.0, dt=0.002)
         return simulate_active(params, 1.0, gait=gait, plant="lumped", duration=4.0, dt=0.002)
 
     light, heavy = run(Device.paper()), run(heavy_device)

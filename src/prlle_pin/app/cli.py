@@ -150,6 +150,8 @@ def _info_dict(params: ModelParameters) -> dict:
         }
     if params.device is not None:
         out["device"] = {
+            "name": params.device.name,
+            "sha256": params.device.source_sha256,
             "link_lengths_m": list(params.device.lengths),
             "link_masses_kg": list(params.device.masses),
             "total_mass_kg": params.device.total_mass,

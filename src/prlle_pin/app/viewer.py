@@ -516,7 +516,13 @@ def params_from_result(metadata: dict, strict: bool = False) -> ModelParameters 
         warnings.simplefilter("ignore", InertiaRepairWarning)  # repairs are listed in params.notes
         subject = metadata.get("subject")
         if isinstance(subject, dict):
-            return parameter_set(Subject(**subject), strict=strict)
+            record = metadata.get("device")
+            device = None
+            if isinstance(record, dict) and isinstance(record.get("values"), dict):
+                from ..model.device_file import device_from_values
+
+                device = device_from_values(record["values"])  # the run's own device
+            return parameter_set(Subject(**subject), strict=strict, device=device)
         name = metadata.get("parameter_set")
         if isinstance(name, str):
             try:

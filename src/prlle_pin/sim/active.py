@@ -8,7 +8,8 @@ Control (the paper's Fig. 3):
   the actuator model and its torque PID (`actuator.py`), or exactly τ_ref with ideal actuators.
   The hip transverse joint of the device is passive: it turns freely with the child (τ_exo = 0).
 - The child is a computed-torque controller too, with the same internal model (its own body and
-  the device it wears, i.e. the lumped model) and the same gains, at its own joints' state. It
+  the device it wears, i.e. the lumped model, with the device's rotors: their reflected inertia
+  N²J_m is in the plant and in this model) and the same gains, at its own joints' state. It
   feels the device's torque and supplies what is still needed: τ_child = τ_CTC(q_c, q̇_c) − τ_exo.
   With aligned axes and ideal actuators τ_child = (1 − C) τ_CTC exactly; the actuators' lag and
   misaligned axes (where the device's torque reaches the child's joints through the braces, not
@@ -298,7 +299,7 @@ def simulate_active(
             used_device(params, time_constant, compliance if braces == "compliant" else None)
         ),
         "gait_period_s": float(gait.period) if hasattr(gait, "period") else None,
-        "transverse_spring": [transverse_stiffness, transverse_damping],
+        "transverse_spring": [float(spring[transverse[0]]), float(damper[transverse[0]])],
         "kp": device_ctc.kp.tolist(),
         "kd": device_ctc.kd.tolist(),
         "child_kp": child_ctc.kp.tolist(),
