@@ -9,6 +9,7 @@ order), and records the device a run actually used (overrides applied) for ``met
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -115,5 +116,23 @@ def used_device(
 
 
 def device_metadata(device: Device) -> dict:
-    """``metadata.json``'s ``device``: name, the file's SHA-256 (None if built in), values."""
-    return {"name": device.name, "sha256": device.source_sha256, "values": device.describe()}
+    """``metadata.json``'s ``device``: name, the file's SHA-256 (None if built in), values.
+
+    An infinite limit is None (JSON has no inf; `device_from_values` reads it back as inf), so
+    the metadata in memory equals the metadata read back from the file.
+    """
+    return {
+        "name": device.name,
+        "sha256": device.source_sha256,
+        "values": _finite(device.describe()),
+    }
+
+
+def _finite(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
