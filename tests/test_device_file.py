@@ -15,8 +15,8 @@ import pytest
 from prlle_pin import Device, DeviceFileError, ParameterError, parameter_set
 from prlle_pin.app.cli import main
 from prlle_pin.model.actuators import ActuatorSpec
-from prlle_pin.model.device import JointSpec
-from prlle_pin.model.device_file import paper_template, parse_device, schema_markdown
+from prlle_pin.model.device import JointSpec, paper_template
+from prlle_pin.model.device_file import schema_markdown
 from prlle_pin.model.lumped import LumpedLeg
 from prlle_pin.naming import JOINTS
 from prlle_pin.sim.active import simulate_active
@@ -141,6 +141,10 @@ BAD = {
         lambda t: _edit(t, "peak_torque_nm = inf", "peak_torque_kgfm = 5.0"),
         "peak_torque_kgfm",
     ),
+    "unknown unit, rotor inertia": (
+        lambda t: _edit(t, "rotor_inertia_kg_m2 = 0.0", "rotor_inertia_g_cm2 = 0.0"),
+        "rotor_inertia_kg_m2 [kg·m²] (unknown unit)",
+    ),
     "wrong type": (lambda t: _edit(t, THIGH_MASS, 'mass_kg = "heavy"'), "a number [kg]"),
     "wrong type, bool": (
         lambda t: _edit(t, "[joints.knee]\nactuated = true", '[joints.knee]\nactuated = "yes"'),
@@ -223,10 +227,10 @@ def test_bad_device_file_is_one_line_exit_2_nothing_written(tmp_path, capsys, ca
 def test_validation_errors_are_device_file_errors():
     """The API raises DeviceFileError (a ParameterError) with the key and a syntax location."""
     with pytest.raises(DeviceFileError) as info:
-        parse_device("name = 'x'\n[fits\n")
+        Device.from_text("name = 'x'\n[fits\n")
     assert info.value.line == 2 and info.value.column is not None
     with pytest.raises(ParameterError) as info:
-        parse_device(paper_template().replace("mass_kg = 2.535", "mass_kg = -1.0"))
+        Device.from_text(paper_template().replace("mass_kg = 2.535", "mass_kg = -1.0"))
     assert info.value.key == "links.thigh.mass_kg" and info.value.value == -1.0
 
 
@@ -259,14 +263,14 @@ def test_every_model_command_takes_device(template_file, tmp_path, capsys):
 def test_left_leg_given_on_its_own_and_mirroring():
     """A [left] table changes only the left leg; an off-axis CoM is mirrored (y → −y) otherwise."""
     text = paper_template() + "\n[left.links.thigh]\nmass_kg = 3.0\n"
-    device = parse_device(text)
+    device = Device.from_text(text)
     params = parameter_set("boy10", device=device)
     assert params.leg("left").exo[2].mass == 3.0
     assert params.leg("right").exo[2].mass == 2.535
     offset = paper_template().replace(
         'shape = "cylinder"', 'shape = "cylinder"\ncom_offset_m = [0.01, 0.002]', 1
     )
-    params = parameter_set("boy10", device=parse_device(offset))
+    params = parameter_set("boy10", device=Device.from_text(offset))
     right, left = params.leg("right").exo[2], params.leg("left").exo[2]
     assert right.com[1] == 0.01 and left.com[1] == -0.01 and left.com[2] == right.com[2]
 

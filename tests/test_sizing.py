@@ -136,3 +136,12 @@ def test_columns_for_a_population_table(run):
     cols = actuator_sizing(run, SETTLE).columns()
     assert len(cols) == len(SIDES) * len(ACTUATED_JOINTS) * len(SIZING_QUANTITIES)
     assert cols["left.ankle.within_limits"] is True and cols["right.knee.limiting"] == ""
+
+
+def test_tidy_rows_hold_the_sizing(run):
+    """ActiveMetrics.rows carries each sizing number once, equal to the table's value."""
+    metrics = active_metrics(run, SETTLE)
+    rows = [r for r in metrics.rows() if r.metric == "actuator_sizing.rms_torque_nm"]
+    assert len(rows) == len(SIDES) * len(ACTUATED_JOINTS)
+    knee = next(r for r in rows if r.side == "right" and r.item == "knee")
+    assert knee.value == metrics.actuator_sizing["right"]["knee"].rms_torque_nm

@@ -506,7 +506,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_device(args: argparse.Namespace) -> int:
     """``prlle device template|check``: write the paper's device file, or check one."""
-    from ..model.device_file import paper_template
+    from ..model.device import paper_template
 
     if args.action == "template":
         text = paper_template()

@@ -519,9 +519,9 @@ def params_from_result(metadata: dict, strict: bool = False) -> ModelParameters 
             record = metadata.get("device")
             device = None
             if isinstance(record, dict) and isinstance(record.get("values"), dict):
-                from ..model.device_file import device_from_values
+                from ..model.device import Device
 
-                device = device_from_values(record["values"])  # the run's own device
+                device = Device.from_values(record["values"])  # the run's own device
             return parameter_set(Subject(**subject), strict=strict, device=device)
         name = metadata.get("parameter_set")
         if isinstance(name, str):

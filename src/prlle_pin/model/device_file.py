@@ -28,7 +28,7 @@ from ..errors import DeviceFileError, ParameterError
 from ..naming import BRACE_NAMES, JOINTS
 from ..tables import read_table
 from .actuators import ActuatorSpec
-from .device import SHAPES, BraceSpec, Device, JointSpec, LinkShape, Range
+from .device_parts import SHAPES, BraceSpec, JointSpec, LinkShape, Range
 from .inertia import LinkInertia
 
 if sys.version_info >= (3, 11):
@@ -153,10 +153,31 @@ _BRACE_FIELDS = {
     "translational_damping_ns_per_m": "translational_damping",
     "rotational_damping_nms_per_rad": "rotational_damping",
 }
-#: Unit suffixes the schema uses; any other ending of a known quantity is a wrong unit.
-_UNIT_SUFFIXES = sorted(
-    {k.name.split("_", 1)[1] for k in SCHEMA if "_" in k.name and k.unit != "-"}, key=len
-)
+#: The key suffix of each unit: a key of a known quantity with another ending has a wrong unit.
+UNIT_SUFFIXES = {
+    "m": "m",
+    "kg": "kg",
+    "kg·m²": "kg_m2",
+    "N·m": "nm",
+    "N·m/rad": "nm_per_rad",
+    "N·m·s/rad": "nms_per_rad",
+    "N·m/A": "nm_per_a",
+    "Ω": "ohm",
+    "rad/s": "rad_s",
+    "s": "s",
+    "V": "v",
+    "rpm/V": "rpm_per_v",
+    "N/m": "n_per_m",
+    "N·s/m": "ns_per_m",
+}
+
+
+def _stem(key: Key) -> str | None:
+    """The quantity of a key without its unit suffix (None for keys without a unit)."""
+    if key.unit == "-":
+        return None
+    suffix = "_" + UNIT_SUFFIXES[key.unit]
+    return key.name[: -len(suffix)] if key.name.endswith(suffix) else None
 
 
 def _keys(section: str) -> dict[str, Key]:
@@ -207,14 +228,10 @@ class _Reader:
 
     def unknown(self, path, name, value, known, subtables) -> DeviceFileError:
         key = f"{path}.{name}" if path else name
-        for other in known:
-            stem = other
-            for suffix in _UNIT_SUFFIXES:
-                if other.endswith("_" + suffix):
-                    stem = other[: -len(suffix) - 1]
-                    break
-            if stem != other and name.startswith(stem + "_") and name != other:
-                unit = known[other].unit
+        for other, spec in known.items():
+            stem = _stem(spec)
+            if stem is not None and name.startswith(stem + "_"):
+                unit = spec.unit
                 return self.fail(
                     key, value, f"the unit of {stem} in its key: {other} [{unit}] (unknown unit)"
                 )
@@ -262,7 +279,8 @@ class _Reader:
         return table[name]
 
     # -- sections -------------------------------------------------------------------------
-    def device(self, data: dict) -> Device:
+    def device(self, data: dict) -> dict:
+        """The `Device` constructor's arguments (``left`` those of the left leg, or None)."""
         self.check_table("", data, ("fits", "links", "joints", "braces", "left"))
         name = self.require("", data, "name")
         fits = self.section(data, "fits")
@@ -275,21 +293,21 @@ class _Reader:
         left = None
         if "left" in data:
             left = self.left(data)
-        return Device(
-            lengths,
-            masses,
-            thigh_range=ranges["thigh"],
-            shank_range=ranges["shank"],
-            height_range=height,
-            leg_length_range=leg,
-            name=name,
-            shapes=shapes,
-            joints=joints,
-            braces=braces,
-            left=left,
-        )
+        return {
+            "lengths": lengths,
+            "masses": masses,
+            "thigh_range": ranges["thigh"],
+            "shank_range": ranges["shank"],
+            "height_range": height,
+            "leg_length_range": leg,
+            "name": name,
+            "shapes": shapes,
+            "joints": joints,
+            "braces": braces,
+            "left": left,
+        }
 
-    def left(self, data: dict) -> Device:
+    def left(self, data: dict) -> dict:
         """The left leg: its ``links`` and ``joints`` laid over the right leg's, key by key."""
         own = data["left"]
         if not isinstance(own, dict):
@@ -300,7 +318,13 @@ class _Reader:
         merged = {k: _merge(data.get(k, {}), own.get(k, {})) for k in ("links", "joints")}
         lengths, masses, shapes, _ranges = self.links(merged, "links", prefix="left.")
         joints = self.joints(merged, "joints", prefix="left.")
-        return Device(lengths, masses, name=f"{data['name']} (left)", shapes=shapes, joints=joints)
+        return {
+            "lengths": lengths,
+            "masses": masses,
+            "name": f"{data['name']} (left)",
+            "shapes": shapes,
+            "joints": joints,
+        }
 
     def section(self, data: dict, name: str, prefix: str = "") -> dict:
         value = data.get(name)
@@ -526,8 +550,8 @@ def _published_hip_masses() -> tuple[float, float]:
 _LOCATION = re.compile(r"\(at line (\d+), column (\d+)\)")
 
 
-def parse_device(text: str, source: str = "<string>") -> Device:
-    """A `Device` from the text of a device file.
+def parse_values(text: str, source: str = "<string>") -> dict:
+    """The `Device` constructor's arguments from the text of a device file (`Device.from_text`).
 
     Raises:
         DeviceFileError: Syntax error (line and column) or a key or value the schema refuses.
@@ -540,21 +564,19 @@ def parse_device(text: str, source: str = "<string>") -> Device:
         line, column = (int(match[1]), int(match[2])) if match else (None, None)
         problem = _LOCATION.sub("", message).strip()
         raise DeviceFileError(source, None, None, problem, line=line, column=column) from None
-    device = _Reader(source).device(data)
-    from dataclasses import replace
-
-    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    return replace(device, source_sha256=digest)
+    kwargs = _Reader(source).device(data)
+    kwargs["source_sha256"] = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return kwargs
 
 
-def read_device(path: str | Path) -> Device:
-    """A `Device` from a device file (UTF-8 TOML); see `parse_device`."""
+def read_values(path: str | Path) -> dict:
+    """The `Device` constructor's arguments from a device file (UTF-8 TOML); `Device.from_file`."""
     path = Path(path)
-    return parse_device(path.read_text(encoding="utf-8"), str(path))
+    return parse_values(path.read_text(encoding="utf-8"), str(path))
 
 
 # -- writing ----------------------------------------------------------------------------------
-def _leg_values(device: Device) -> dict:
+def _leg_values(device) -> dict:
     links = {}
     for name, a, m, shape in zip(LINKS, device.lengths, device.masses, device.shapes, strict=True):
         entry: dict = {"length_m": a}
@@ -597,7 +619,7 @@ def _leg_values(device: Device) -> dict:
     return {"links": links, "joints": joints}
 
 
-def device_values(device: Device) -> dict:
+def device_values(device) -> dict:
     """The device as the nested plain data of its file (``metadata.json``, `device_toml`)."""
     out: dict = {
         "name": device.name,
@@ -663,7 +685,7 @@ HEADER = """\
 """
 
 
-def device_toml(device: Device, header: str = HEADER) -> str:
+def device_toml(device, header: str = HEADER) -> str:
     """The text of a device file describing ``device`` (reads back to an equal device)."""
     values = device_values(device)
     values.pop("source_sha256", None)
@@ -687,19 +709,11 @@ PAPER_HEADER = (
 )
 
 
-def paper_template() -> str:
-    """``prlle device template``: the paper's device as a commented file."""
-    return device_toml(Device.paper(), PAPER_HEADER)
-
-
-__all__ = ["SCHEMA", "device_toml", "paper_template", "parse_device", "read_device"]
-
-
-def device_from_values(values: dict, source: str = "metadata.json") -> Device:
-    """A `Device` from the plain data of `device_values` (e.g. a run's ``metadata.json``).
+def values_kwargs(values: dict, source: str = "metadata.json") -> dict:
+    """The `Device` constructor's arguments from the plain data of `device_values`.
 
     The data may describe a fitted device (thigh and shank lengths set to a child's, which
-    need not be the nominal lengths inside the adjustment ranges).
+    need not be the nominal lengths inside the adjustment ranges); null limits are inf.
 
     Raises:
         DeviceFileError: The data is not a valid device description.
@@ -711,7 +725,9 @@ def device_from_values(values: dict, source: str = "metadata.json") -> Device:
             for key in ("continuous_torque_nm", "peak_torque_nm", "max_speed_rad_s"):
                 if isinstance(act, dict) and key in act and act[key] is None:
                     act[key] = math.inf
-    device = _Reader(source, nominal=False).device(data)
-    from dataclasses import replace
+    kwargs = _Reader(source, nominal=False).device(data)
+    kwargs["source_sha256"] = values.get("source_sha256")
+    return kwargs
 
-    return replace(device, source_sha256=values.get("source_sha256"))
+
+__all__ = ["SCHEMA", "device_toml", "device_values", "parse_values", "read_values", "values_kwargs"]

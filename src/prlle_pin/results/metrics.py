@@ -263,6 +263,13 @@ class ActiveMetrics(_Record):
             out.pop("warnings", None)
         return out
 
+    def rows(self) -> list[MetricRow]:
+        """Every per-side number in the tidy form, the sizing's numeric quantities included."""
+        out = super().rows()
+        if self.actuator_sizing is not None:
+            out += [MetricRow(*row) for row in self.actuator_sizing.tidy()]
+        return out
+
 
 def active_metrics(
     result: SimulationResult, settle: float = 10.0, warnings: Sequence[str] = ()
