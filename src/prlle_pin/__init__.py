@@ -10,6 +10,7 @@ The names below are the public API.
 
 from ._version import __version__
 from .errors import (
+    DeviceFileError,
     DeviceFitError,
     GaitError,
     InertiaError,
@@ -22,6 +23,7 @@ from .errors import (
     ResultError,
     SimulationDivergedError,
 )
+from .model.actuators import ActuatorSpec
 from .model.anthropometry import Subject
 from .model.device import Device
 from .model.dh import DHChain
@@ -56,7 +58,9 @@ __all__ = [
     "AssistComparison",
     "BraceCompliance",
     "DHChain",
+    "ActuatorSpec",
     "Device",
+    "DeviceFileError",
     "DeviceFitError",
     "Disturbance",
     "GaitError",

@@ -21,7 +21,7 @@ from ..errors import InertiaRepairWarning, MissingDependencyError, ParameterErro
 from ..model.anthropometry import PRESETS, SEXES, Subject
 from ..model.parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, parameter_set
 from ..model.urdf import KINDS, build_urdf
-from ..naming import ACTUATED_JOINTS, SIDES
+from ..naming import ACTUATED_JOINTS, JOINTS, SIDES
 from ..sim.active import ACTUATORS
 from ..sim.plant import BRACES, PLANTS
 from ..sim.result import RUN_FILES, to_json
@@ -54,6 +54,7 @@ def _add_source(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--sex", choices=SEXES, help="custom child: sex")
     group.add_argument("--height", type=float, help="custom child: height [m]")
     group.add_argument("--mass", type=float, help="custom child: body mass [kg]")
+    _add_device_option(parser)
     parser.add_argument(
         "--strict",
         action="store_true",
@@ -61,7 +62,39 @@ def _add_source(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_device_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--device",
+        metavar="FILE",
+        default=None,
+        help="the exoskeleton from a device file (prlle device template); with a child only "
+        "(default child boy10, the device's nominal setting)",
+    )
+
+
+def _device(args: argparse.Namespace):
+    """The device of ``--device FILE``, or None."""
+    path = getattr(args, "device", None)
+    if path is None:
+        return None
+    from ..model.device import Device
+
+    return Device.from_file(path)
+
+
+def _refuse_published_device(args: argparse.Namespace, source: object) -> None:
+    if getattr(args, "device", None) is not None and source in PUBLISHED_SETS:
+        raise ParameterError(
+            "--device",
+            args.device,
+            f"a child (--subject or --age/--sex/--height/--mass): the published set {source} "
+            "carries its own device",
+        )
+
+
 def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> ModelParameters:
+    if getattr(args, "device", None) is not None and default in PUBLISHED_SETS:
+        default = "boy10"
     custom = {k: getattr(args, k) for k in ("age", "sex", "height", "mass")}
     given = [k for k, v in custom.items() if v is not None]
     chosen = [k for k in ("params", "subject") if getattr(args, k)] + (["custom"] if given else [])
@@ -84,11 +117,13 @@ def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> Model
             raise ParameterError(
                 "model", None, "--params, --subject or --age/--sex/--height/--mass"
             )
+    _refuse_published_device(args, source)
+    device = _device(args)
     with warnings.catch_warnings():
         warnings.simplefilter(
             "ignore", InertiaRepairWarning
         )  # the repairs are reported from params.notes
-        return parameter_set(source, strict=args.strict)
+        return parameter_set(source, strict=args.strict, device=device)
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
@@ -136,6 +171,8 @@ def _info_dict(params: ModelParameters) -> dict:
         }
     if params.device is not None:
         out["device"] = {
+            "name": params.device.name,
+            "sha256": params.device.source_sha256,
             "link_lengths_m": list(params.device.lengths),
             "link_masses_kg": list(params.device.masses),
             "total_mass_kg": params.device.total_mass,
@@ -356,26 +393,42 @@ def _assist_levels(text: str) -> list[float]:
     return levels
 
 
+#: The brace flags of ``simulate active``: flag, unit, the paper device's value.
+_BRACE_FLAGS = (
+    ("--translational-stiffness", "N/m", 5.0e3),
+    ("--rotational-stiffness", "N·m/rad", 50.0),
+    ("--translational-damping", "N·s/m", 50.0),
+    ("--rotational-damping", "N·m·s/rad", 0.5),
+)
+
+
+def _brace_compliance(args: argparse.Namespace, params: ModelParameters):
+    """The device's brace compliance with the flags given on the command line laid over it."""
+    from ..model.parameters import device_of
+    from ..sim.compliant import BraceCompliance
+
+    spec = device_of(params).braces
+    values = {}
+    for flag, _unit, _default in _BRACE_FLAGS:
+        name = flag.removeprefix("--").replace("-", "_")
+        given = getattr(args, name)
+        values[name] = getattr(spec, name) if given is None else given
+    return BraceCompliance(**values)
+
+
 def _cmd_simulate_active(args: argparse.Namespace) -> int:
     from ..results.metrics import active_metrics, level_key, levels_metrics
     from ..results.plots import figure7
+    from ..results.sizing import figure_torque_speed
     from ..sim.active import simulate_active
-    from ..sim.actuator import ActuatorModel
-    from ..sim.compliant import BraceCompliance
     from ..sim.misalignment import parse_misalignment
 
     out = check_out(args.out)
     args.kept = _unchanged(out)
     levels = _assist_levels(args.assist)
     offsets = parse_misalignment(args.misalignment)
-    compliance = BraceCompliance(
-        translational_stiffness=args.translational_stiffness,
-        rotational_stiffness=args.rotational_stiffness,
-        translational_damping=args.translational_damping,
-        rotational_damping=args.rotational_damping,
-    )
-    actuator_model = ActuatorModel(time_constant=args.time_constant)
     params = _source(args)
+    compliance = _brace_compliance(args, params)
     gait = _gait(args)
     settle, notes = _window(args, args.duration, gait.period)
     results = []
@@ -387,7 +440,7 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
             plant=args.plant,
             braces=args.braces,
             actuator=args.actuator,
-            actuator_model=actuator_model,
+            time_constant=args.time_constant,
             compliance=compliance,
             misalignment=offsets,
             duration=args.duration,
@@ -416,6 +469,9 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
         write_file(tmp / "metrics.json", to_json(metrics.to_json()))
         if not args.no_plots:
             figure7(results, tmp)
+            for result in results:
+                key = level_key(result.metadata["assist"])
+                figure_torque_speed(result, tmp if len(results) == 1 else tmp / f"assist_{key}")
     for key, m in per_level.items():
         power = m.peak_actuator_power_w["right"]
         row = ", ".join(f"{j} {power[j]:.2f}" for j in ACTUATED_JOINTS)
@@ -429,14 +485,14 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_fits(sources: list, progress: bool) -> None:
+def _check_fits(sources: list, device, progress: bool) -> None:
     """Build every child's parameter set once, so a child the device cannot fit fails first."""
     from tqdm import tqdm
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaRepairWarning)
         for source in tqdm(sources, desc="fit checks", unit="child", disable=not progress):
-            parameter_set(source)
+            parameter_set(source, device=device)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -457,8 +513,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         sources += read_children(args.children)
     if not sources:
         raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
+    for source in sources:
+        _refuse_published_device(args, source)
+    device = _device(args)
     settle, notes = _window(args, args.duration, GaitTrajectory.paper().period)
-    _check_fits(sources, progress=sys.stderr.isatty() or len(sources) > 100)
+    _check_fits(sources, device, progress=sys.stderr.isatty() or len(sources) > 100)
     kwargs = {
         "plant": args.plant,
         "braces": args.braces,
@@ -478,6 +537,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         sources,
         levels,
         kwargs,
+        device=device,
         workers=args.workers,
         scheduler=args.scheduler,
         progress=sys.stderr.isatty(),
@@ -519,7 +579,70 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-_SOURCE_OPTIONS = ("params", "subject", "age", "sex", "height", "mass")
+def _cmd_device(args: argparse.Namespace) -> int:
+    """``prlle device template|check``: write the paper's device file, or check one."""
+    from ..model.device import paper_template
+
+    if args.action == "template":
+        text = paper_template()
+        if args.out:
+            path = write_file(args.out, text)
+            print(f"wrote the paper's device to {path}", file=sys.stderr)
+        else:
+            sys.stdout.write(text)
+        return 0
+    args.device = args.file
+    params = _source(args, default="boy10")
+    device = params.device
+    info = {
+        "file": str(args.file),
+        "name": device.name,
+        "sha256": device.source_sha256,
+        "fitted_to": params.name,
+        "total_mass_kg": device.total_mass,
+        "device": device.describe(),
+        "reflected_inertia_kg_m2": {
+            side: {j: a.reflected_inertia for j, a in per.items()}
+            for side, per in device.actuators().items()
+        },
+        "links": _info_dict(params)["links"],
+    }
+    if args.json:
+        print(to_json(info))
+        return 0
+    print(f"device {device.name!r} from {args.file} (SHA-256 {device.source_sha256}): valid")
+    print(
+        f"fitted to {params.name}: link lengths [mm] "
+        + ", ".join(f"{x * 1000:.1f}" for x in device.lengths)
+        + f"; total mass {device.total_mass:.3f} kg"
+    )
+    for side in SIDES:
+        for joint in device.actuated(side):
+            a = device.actuators()[side][joint]
+            volt = f", {a.supply_voltage:g} V" if a.voltage_limited else ""
+            print(
+                f"{side} {joint}: N {a.gear_ratio:g}, N²J_m {a.reflected_inertia:.4g} kg·m², "
+                f"continuous {a.continuous_torque:g} N·m, peak {a.peak_torque:g} N·m, "
+                f"max speed {a.max_speed:g} rad/s, T {a.time_constant:g} s{volt}"
+            )
+        passive = [j for j in JOINTS if j not in device.actuated(side)]
+        for joint in passive:
+            spec = device.joint(joint, side)
+            print(
+                f"{side} {joint}: passive, {spec.stiffness:g} N·m/rad, {spec.damping:g} N·m·s/rad"
+            )
+    print("exoskeleton links (D–H frame i; CoM [m], mass [kg]):")
+    for row in info["links"]:
+        if row["tree"] == "exo":
+            print(
+                f"  {row['side']:<6}{row['link']} {row['name']:<20} a {row['length_m']:.4f}  "
+                f"m {row['mass']:.4f}  c ({row['com_x']:.4f}, {row['com_y']:.4f}, "
+                f"{row['com_z']:.4f})"
+            )
+    return 0
+
+
+_SOURCE_OPTIONS = ("params", "subject", "age", "sex", "height", "mass", "device")
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
@@ -703,16 +826,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
     )
-    p.add_argument("--time-constant", type=float, default=0.01, help="actuator lag [s]")
+    p.add_argument(
+        "--time-constant",
+        type=float,
+        default=None,
+        help="actuator lag [s]; overrides the device's (the paper's: 0.01)",
+    )
     p.add_argument(
         "--misalignment",
         default=None,
         help="joint=offset [m] pairs, e.g. hip_frontal=0.02,knee=0.01",
     )
-    p.add_argument("--translational-stiffness", type=float, default=5.0e3, help="[N/m]")
-    p.add_argument("--rotational-stiffness", type=float, default=50.0, help="[N·m/rad]")
-    p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
-    p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
+    for flag, unit, default in _BRACE_FLAGS:
+        p.add_argument(
+            flag,
+            type=float,
+            default=None,
+            help=f"compliant braces [{unit}]; overrides the device's (the paper's: {default:g})",
+        )
     _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
     p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
     p.set_defaults(func=_cmd_simulate_active)
@@ -735,6 +866,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
     )
     p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
+    _add_device_option(p)
     p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
     p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
@@ -760,6 +892,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", default=None, help="dask (a local cluster) or a tcp://host:port address"
     )
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("device", help="write the paper's device file, or check a device file")
+    actions = p.add_subparsers(dest="action", required=True, parser_class=_Parser)
+    t = actions.add_parser("template", help="the paper's device as a commented TOML file")
+    t.add_argument("--out", help="output file (written atomically); stdout if omitted")
+    t.set_defaults(func=_cmd_device)
+    c = actions.add_parser("check", help="validate a device file and print it fitted to a child")
+    c.add_argument("file", help="the device file (TOML)")
+    group = c.add_argument_group("child (default boy10, the device's nominal setting)")
+    group.add_argument("--subject", choices=tuple(PRESETS), help="one of the paper's children")
+    group.add_argument("--age", type=float, help="custom child: age [years]")
+    group.add_argument("--sex", choices=SEXES, help="custom child: sex")
+    group.add_argument("--height", type=float, help="custom child: height [m]")
+    group.add_argument("--mass", type=float, help="custom child: body mass [kg]")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_cmd_device, params=None, strict=False)
+    p.set_defaults(func=_cmd_device)
 
     p = sub.add_parser("view", help="show the model and play a saved run in the browser")
     _add_source(p)

@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..naming import ACTUATED_JOINTS, BRACE_NAMES, JOINTS, SIDES, brace_column
 from ..sim.result import SimulationResult
+from .sizing import ActuatorSizing, actuator_sizing
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ class SideTable:
         ]
 
     def to_json(self) -> dict:
-        """side → item → value."""
+        """Side → item → value."""
         return {side: dict(per) for side, per in self.values.items()}
 
 
@@ -114,7 +115,7 @@ class TorqueStats(_Record):
     rms: SideTable
 
     def to_json(self) -> dict:
-        """side → {"peak": joint → value, "rms": joint → value} (the file's layout)."""
+        """Side → {"peak": joint → value, "rms": joint → value} (the file's layout)."""
         return {
             side: {"peak": dict(self.peak[side]), "rms": dict(self.rms[side])} for side in self.peak
         }
@@ -287,6 +288,15 @@ class ActiveMetrics(_Record):
         default=None, metadata={"optional": True}
     )
     warnings: tuple[str, ...] = field(default=(), metadata={"optional": True})
+    #: side → actuated joint → what its motor must deliver (`results.sizing`).
+    actuator_sizing: ActuatorSizing | None = field(default=None, metadata={"optional": True})
+
+    def rows(self) -> list[MetricRow]:
+        """Every per-side number in the tidy form, the sizing's numeric quantities included."""
+        out = super().rows()
+        if self.actuator_sizing is not None:
+            out += [MetricRow(*row) for row in self.actuator_sizing.tidy()]
+        return out
 
 
 def active_metrics(
@@ -312,6 +322,7 @@ def active_metrics(
         child_torque_nm=torque_stats(result, "tau_child", settle),
         child_rms_tracking_error_deg=child,
         warnings=tuple(warnings),
+        actuator_sizing=actuator_sizing(result, settle),
     )
 
 
@@ -391,7 +402,9 @@ class LevelsMetrics(_Record):
             "peak_actuator_power_w": {
                 k: m.peak_actuator_power_w.to_json() for k, m in self.levels.items()
             },
-            "peak_brace_force_n": {k: m.peak_brace_force_n.to_json() for k, m in self.levels.items()},
+            "peak_brace_force_n": {
+                k: m.peak_brace_force_n.to_json() for k, m in self.levels.items()
+            },
             **self.comparison.to_json(),
             "levels": {k: m.to_json() for k, m in self.levels.items()},
         }
@@ -401,9 +414,7 @@ def levels_metrics(
     results: Sequence[SimulationResult], settle: float = 10.0, warnings: Sequence[str] = ()
 ) -> LevelsMetrics:
     """Each level's `ActiveMetrics` and their `AssistComparison` against the first level."""
-    levels = {
-        level_key(r.metadata["assist"]): active_metrics(r, settle, warnings) for r in results
-    }
+    levels = {level_key(r.metadata["assist"]): active_metrics(r, settle, warnings) for r in results}
     return LevelsMetrics(
         tuple(float(r.metadata["assist"]) for r in results),
         float(settle),

@@ -8,13 +8,12 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..model.anthropometry import SEXES, Subject
-from ..naming import ACTUATED_JOINTS
 from .._io import safe_name, save_figure, write_file
 from ..errors import ParameterError
-from .metrics import assist_comparison, level_key, peak_actuator_power, peak_brace_forces
+from ..model.anthropometry import SEXES, Subject
+from ..naming import ACTUATED_JOINTS, BRACE_NAMES
 from ..sim.result import SimulationResult
-from ..naming import BRACE_NAMES
+from .metrics import assist_comparison, level_key, peak_actuator_power, peak_brace_forces
 
 CHILD_COLUMNS = ("name", "age", "sex", "height", "mass")
 
@@ -38,7 +37,9 @@ def read_children(path: str | Path) -> list[Subject]:
     try:
         raw = source.read_bytes()
     except OSError as exc:
-        raise ParameterError("children", str(source), f"a readable CSV file ({exc.strerror})") from None
+        raise ParameterError(
+            "children", str(source), f"a readable CSV file ({exc.strerror})"
+        ) from None
     if b"\x00" in raw:
         raise ParameterError("children", str(source), "a text CSV file (this one is binary)")
     try:
@@ -115,8 +116,12 @@ def summary_rows(
             for brace in BRACE_NAMES:
                 row[f"peak_brace_force_n.{brace}"] = forces[brace]
             for joint in ACTUATED_JOINTS:
-                row[f"child_torque_max_reduction_pct.{joint}"] = comparison.child_torque_max_reduction_pct[key][side][joint]
-                row[f"child_torque_rms_reduction_nm.{joint}"] = comparison.child_torque_rms_reduction_nm[key][side][joint]
+                row[f"child_torque_max_reduction_pct.{joint}"] = (
+                    comparison.child_torque_max_reduction_pct[key][side][joint]
+                )
+                row[f"child_torque_rms_reduction_nm.{joint}"] = (
+                    comparison.child_torque_rms_reduction_nm[key][side][joint]
+                )
             rows.append(row)
     return rows
 

@@ -22,6 +22,7 @@ from tqdm import tqdm
 from .._io import safe_name
 from ..errors import InertiaRepairWarning, MissingDependencyError, ParameterError
 from ..model.anthropometry import Subject
+from ..model.device import Device
 from ..sim.result import SimulationResult
 
 SCENARIOS = ("passive", "active")
@@ -36,12 +37,15 @@ class RunSpec:
         scenario: ``"passive"`` or ``"active"``.
         source: A parameter-set name (``"plle-sim"``, ``"boy10"``, …) or a `Subject`.
         kwargs: Keyword arguments of the scenario's function (``assist`` for active runs).
+        device: The exoskeleton (a picklable `Device`, e.g. from a device file); None: the
+            paper's (refused with a published set, which carries its own).
     """
 
     name: str
     scenario: str
     source: str | Subject
     kwargs: dict = field(default_factory=dict)
+    device: Device | None = None
 
     def __post_init__(self) -> None:
         safe_name(self.name, "run name")
@@ -58,7 +62,7 @@ def run_spec(spec: RunSpec) -> tuple[SimulationResult, float]:
         warnings.simplefilter(
             "ignore", InertiaRepairWarning
         )  # the published sets' link-1 repair note
-        params = parameter_set(spec.source)
+        params = parameter_set(spec.source, device=spec.device)
     if spec.scenario == "passive":
         from ..sim.passive import simulate_passive
 
@@ -171,6 +175,7 @@ def sweep_children(
     sources: Sequence[str | Subject],
     levels: Sequence[float],
     kwargs: dict,
+    device: Device | None = None,
     **run_options,
 ) -> dict[str, list[SimulationResult]]:
     """Active runs of every child at every assist level: child name → runs in level order.
@@ -179,6 +184,7 @@ def sweep_children(
         sources: Parameter-set names or `Subject`s (names must be unique).
         levels: Assist fractions C.
         kwargs: Keyword arguments of `simulate_active` for every run.
+        device: The exoskeleton of every child (None: the paper's).
         run_options: Passed to `run_specs` (workers, scheduler, progress, on_result).
     """
     from ..results.metrics import level_key
@@ -187,7 +193,7 @@ def sweep_children(
     if len(set(labels)) != len(labels):
         raise ParameterError("children", labels, "unique names")
     specs = [
-        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs})
+        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs}, device)
         for label, source in zip(labels, sources, strict=True)
         for c in levels
     ]

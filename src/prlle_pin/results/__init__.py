@@ -1,0 +1,1 @@
+"""The results layer: metrics, figures, reports and summaries of runs."""
