@@ -2,7 +2,6 @@
 
 import dataclasses
 import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -433,19 +432,18 @@ def test_cli_export_without_opensim_exits_3_with_one_line(tmp_path, monkeypatch,
 
 
 def test_cli_export_takes_a_device_file(tmp_path):
-    """`prlle export --device FILE` exports that device: MuJoCo's total mass equals the fitted set's."""
-    from prlle_pin import Device, parameter_set
+    """`prlle export --device FILE` exports that device: a 1 kg heavier thigh in the file is 2 kg more in MuJoCo."""
     from prlle_pin.app.cli import main
 
-    device_file = (
-        Path(__file__).resolve().parents[1] / "src/prlle_pin/data/devices/example_maxon.toml"
-    )
-    out = tmp_path / "girl8.xml"
-    assert main(["export", "--format", "mjcf", "--kind", "exoskeleton", "--subject", "girl8",
-                 "--device", str(device_file), "--out", str(out)]) == 0  # fmt: skip
-    params = parameter_set("girl8", device=Device.from_file(device_file))
-    expected = sum(link.mass for leg in params.legs.values() for link in leg.exo)
-    default = sum(link.mass for leg in parameter_set("girl8").legs.values() for link in leg.exo)
-    mj = mujoco.MjModel.from_xml_path(str(out))
-    assert abs(float(mj.body_mass.sum()) - expected) < 1e-6 * expected
-    assert abs(expected - default) > 1e-3  # the file's device is not the built-in one
+    template = tmp_path / "device.toml"
+    assert main(["device", "template", "--out", str(template)]) == 0
+    text = template.read_text()
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text(text.replace("mass_kg = 2.535", "mass_kg = 3.535", 1))
+    masses = {}
+    for name, device in (("template", template), ("heavy", heavy)):
+        out = tmp_path / f"{name}.xml"
+        assert main(["export", "--format", "mjcf", "--kind", "exoskeleton", "--subject", "girl8",
+                     "--device", str(device), "--out", str(out)]) == 0  # fmt: skip
+        masses[name] = float(mujoco.MjModel.from_xml_path(str(out)).body_mass.sum())
+    assert masses["heavy"] - masses["template"] == pytest.approx(2.0, abs=1e-6)  # both legs
