@@ -232,16 +232,44 @@ def _cmd_query(args: argparse.Namespace) -> int:
     return 0
 
 
-def _gait(args: argparse.Namespace):
-    """The gait the options ask for."""
+def _gait(args: argparse.Namespace, params: ModelParameters | None = None):
+    """The gait the options ask for (``normative:SPEED`` uses ``params``' leg length)."""
     from ..sim.gait import GaitTrajectory
+    from ..sim.normative import parse_gait_name
 
+    butterworth = getattr(args, "butterworth", False)
+    cycle = getattr(args, "cycle", None)
     if args.gait is None:
-        kwargs = {} if args.cycle is None else {"cycle_duration": args.cycle}
-        return GaitTrajectory.paper(butterworth=args.butterworth, **kwargs)
+        kwargs = {} if cycle is None else {"cycle_duration": cycle}
+        return GaitTrajectory.paper(butterworth=butterworth, **kwargs)
+    speed = parse_gait_name(args.gait)
+    if speed is not None:
+        subject = params if params is not None else "boy10"
+        return GaitTrajectory.normative(speed, subject, cycle_duration=cycle)
     return GaitTrajectory.from_csv(
-        args.gait, units=args.gait_units, cycle_duration=args.cycle, butterworth=args.butterworth
+        args.gait,
+        units=getattr(args, "gait_units", "auto"),
+        cycle_duration=cycle,
+        butterworth=butterworth,
+        convention=getattr(args, "gait_convention", "dh"),
     )
+
+
+#: Strides simulated and strides in the metrics window for a normative gait.
+NORMATIVE_STRIDES = (12, 10)
+
+
+def _timing(args: argparse.Namespace, gait) -> tuple[float, float]:
+    """``--duration`` and ``--settle`` [s], defaulted (normative gait: 12 strides, the last 10)."""
+    normative = str(getattr(gait, "source", "")).startswith("normative")
+    total, window = NORMATIVE_STRIDES
+    duration = args.duration
+    if duration is None:
+        duration = total * gait.period if normative else 30.0
+    settle = getattr(args, "settle", None)
+    if settle is None:
+        settle = duration - window * gait.period if normative else 10.0
+    return float(duration), float(settle)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -251,11 +279,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     params = _source(args)
     disturbance = Disturbance(seed=args.seed) if args.disturbance else None
+    gait = _gait(args, params)
+    duration, _ = _timing(args, gait)
     result = simulate_passive(
         params,
-        gait=_gait(args),
+        gait=gait,
         plant=args.plant,
-        duration=args.duration,
+        duration=duration,
         dt=args.dt,
         kp=args.kp,
         kd=args.kd,
@@ -307,7 +337,8 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     )
     actuator_model = ActuatorModel(time_constant=args.time_constant)
     params = _source(args)
-    gait = _gait(args)
+    gait = _gait(args, params)
+    duration, settle = _timing(args, gait)
     results = []
     for level in levels:
         result = simulate_active(
@@ -320,7 +351,7 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
             actuator_model=actuator_model,
             compliance=compliance,
             misalignment=offsets,
-            duration=args.duration,
+            duration=duration,
             dt=args.dt,
             kp=args.kp,
             kd=args.kd,
@@ -330,11 +361,11 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     out = Path(args.out)
     with replace_folder(out, owned=owned_by_simulate) as tmp:
         if len(results) == 1:
-            metrics = active_metrics(results[0], args.settle)
+            metrics = active_metrics(results[0], settle)
             results[0].write_into(tmp, fmt=args.format)
             per_level = {level_key(levels[0]): metrics}
         else:
-            metrics = levels_metrics(results, args.settle)
+            metrics = levels_metrics(results, settle)
             per_level = dict(metrics.levels)
             for result in results:
                 key = level_key(result.metadata["assist"])
@@ -387,13 +418,23 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         "braces": args.braces,
         "actuator": args.actuator,
         "misalignment": parse_misalignment(args.misalignment),
-        "duration": args.duration,
     }
-    specs = [
-        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs})
-        for label, source in zip(labels, sources, strict=True)
-        for c in levels
-    ]
+    settles = {}
+    specs = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaRepairWarning)
+        for label, source in zip(labels, sources, strict=True):
+            gait = _gait(args, parameter_set(source))  # a normative stride is each child's own
+            duration, settles[label] = _timing(args, gait)
+            specs += [
+                RunSpec(
+                    f"{label}-C{level_key(c)}",
+                    "active",
+                    source,
+                    {"assist": c, "gait": gait, "duration": duration, **kwargs},
+                )
+                for c in levels
+            ]
     out = Path(args.out)
 
     def save(spec, result, _seconds):
@@ -411,7 +452,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         label: [outcomes[i * len(levels) + k][0] for k in range(len(levels))]
         for i, label in enumerate(labels)
     }
-    rows = summary_rows(runs, args.settle)
+    rows = [row for label in runs for row in summary_rows({label: runs[label]}, settles[label])]
     write_summary(rows, out / "summary.csv")
     if not args.no_plots:
         plot_summary(rows, out / "summary.png")
@@ -460,6 +501,13 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--host", default=DEFAULT_HOST, help=f"address to listen on (default {DEFAULT_HOST})"
     )
+    parser.add_argument(
+        "--gait",
+        default=None,
+        help="without --result: play the passive scenario (lumped plant) of this gait, a CSV or "
+        "normative:SPEED, for three cycles",
+    )
+    parser.add_argument("--gait-convention", choices=("dh", "clinical"), default="dh")
     parser.add_argument("--open", action="store_true", help="open the page in a web browser")
     parser.add_argument(
         "--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)"
@@ -490,6 +538,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
         explicit = any(getattr(args, k, None) is not None for k in _SOURCE_OPTIONS)
         if not explicit:
             params = params_from_result(result.metadata, getattr(args, "strict", False)) or params
+    elif getattr(args, "gait", None):
+        from ..sim.passive import simulate_passive
+
+        gait = _gait(args, params)
+        result = simulate_passive(params, gait=gait, duration=3.0 * gait.period, dt=0.005)
+        label = gait.description
     try:
         serve(
             params,
@@ -506,17 +560,35 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+_DURATION_HELP = "simulated time [s] (default 30; a normative gait: twelve strides)"
+_SETTLE_HELP = "metrics use t ≥ settle [s] (default 10; a normative gait: the last ten strides)"
+
+
+def _add_gait_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--gait",
+        default=None,
+        help="a CSV of joint angles over one cycle, or normative:SPEED (very_slow, slow, free, "
+        "fast, very_fast: Schwartz et al. 2008 at the child's stride time); default the paper's",
+    )
+
+
 def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_help: str) -> None:
     """The options every ``simulate`` scenario shares: gait, time, gains and output."""
-    p.add_argument(
-        "--gait", default=None, help="a CSV of joint angles over one cycle (default: the paper's)"
-    )
+    _add_gait_option(p)
     p.add_argument("--gait-units", choices=("auto", "deg", "rad"), default="auto")
+    p.add_argument(
+        "--gait-convention",
+        choices=("dh", "clinical"),
+        default="dh",
+        help="angles of a gait CSV: dh (the device's D–H θ, default) or clinical (flexion, "
+        "adduction, internal rotation, dorsiflexion positive)",
+    )
     p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
     p.add_argument(
         "--butterworth", action="store_true", help="the paper's zero-lag 1.5 Hz low-pass"
     )
-    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
     p.add_argument("--dt", type=float, default=dt_default, help=dt_help)
     p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
     p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
@@ -594,9 +666,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--translational-damping", type=float, default=50.0, help="[N·s/m]")
     p.add_argument("--rotational-damping", type=float, default=0.5, help="[N·m·s/rad]")
     _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
-    p.add_argument(
-        "--settle", type=float, default=10.0, help="metrics use t ≥ settle [s] (after start-up)"
-    )
+    p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
     p.set_defaults(func=_cmd_simulate_active)
 
     p = sub.add_parser(
@@ -617,8 +687,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--actuator", choices=ACTUATORS, default="ideal", help="ideal (τ_exo = τ_ref) or pid"
     )
     p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
-    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
-    p.add_argument("--settle", type=float, default=10.0, help="metrics use t ≥ settle [s]")
+    _add_gait_option(p)
+    p.add_argument("--gait-units", choices=("auto", "deg", "rad"), default="auto")
+    p.add_argument("--gait-convention", choices=("dh", "clinical"), default="dh")
+    p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
+    p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
+    p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
     p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")

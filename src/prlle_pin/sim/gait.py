@@ -336,6 +336,7 @@ class GaitTrajectory:
         mirror: bool = True,
         butterworth: bool = False,
         cutoff_hz: float = PAPER_CUTOFF_HZ,
+        convention: str = "dh",
     ) -> GaitTrajectory:
         """A gait from a CSV of joint angles over one cycle (see :meth:`from_samples`).
 
@@ -358,6 +359,12 @@ class GaitTrajectory:
             mirror: Sign-flip hip sagittal, knee and ankle for a derived leg.
             butterworth: Apply the paper's zero-lag 2nd-order Butterworth low-pass.
             cutoff_hz: Cut-off of that filter [Hz].
+            convention: ``"dh"`` (the device's D–H θ angles, the paper's convention) or
+                ``"clinical"``: ``hip_frontal`` is adduction, ``hip_transverse`` internal
+                rotation, ``hip_sagittal`` flexion, ``knee`` flexion, ``ankle``
+                dorsiflexion, each positive as named, for either leg; a derived leg is the
+                same clinical angles half a cycle later (``mirror`` is not used), and both legs
+                are converted with `sim.clinical.clinical_to_dh` (the hip as a rotation).
 
         Returns:
             The trajectory; time as in the file's ``t`` column.
@@ -396,6 +403,31 @@ class GaitTrajectory:
             arg: np.ndarray | dict[str, np.ndarray] = angles[given]
         else:
             given, arg = side, angles
+        from .clinical import check_convention
+
+        if check_convention(convention) == "clinical":
+            shifted = cls._build(
+                t,
+                arg,
+                side=given,
+                mirror=False,
+                cycle_duration=cycle_duration,
+                butterworth=False,
+                cutoff_hz=cutoff_hz,
+                source=name,
+                fail=fail,
+            )
+            t_cycle = t[t < t[0] + shifted.period - 1e-9 * max(shifted.period, 1.0)]
+            clinical = {s: shifted.desired(t_cycle, s)[0] for s in SIDES}
+            return cls._from_clinical(
+                t_cycle,
+                clinical,
+                shifted.period,
+                butterworth=butterworth,
+                cutoff_hz=cutoff_hz,
+                source=f"{name} ({unit}, clinical)",
+                fail=fail,
+            )
         return cls._build(
             t,
             arg,
@@ -405,6 +437,117 @@ class GaitTrajectory:
             butterworth=butterworth,
             cutoff_hz=cutoff_hz,
             source=f"{name} ({unit})",
+            fail=fail,
+        )
+
+    @classmethod
+    def _from_clinical(
+        cls,
+        t: np.ndarray,
+        clinical: Mapping[str, np.ndarray],
+        period: float,
+        *,
+        butterworth: bool,
+        cutoff_hz: float,
+        source: str,
+        fail: Callable[..., None],
+    ) -> GaitTrajectory:
+        """Both legs' clinical samples [rad] over one cycle → D–H angles → periodic splines."""
+        from ..model.device import dh_table
+        from .clinical import clinical_to_dh
+
+        rows = {s: dh_table(s, (0.0,) * len(JOINTS)) for s in SIDES}
+        legs = {s: clinical_to_dh(rows, s, q) for s, q in clinical.items()}
+        return cls._build(
+            t,
+            legs,
+            side="right",
+            mirror=False,
+            cycle_duration=period,
+            butterworth=butterworth,
+            cutoff_hz=cutoff_hz,
+            source=source,
+            fail=fail,
+        )
+
+    @classmethod
+    def normative(
+        cls,
+        speed: str = "free",
+        subject: object = "boy10",
+        *,
+        cycle_duration: float | None = None,
+    ) -> GaitTrajectory:
+        """Typically developing children's mean gait at a speed class (Schwartz et al. 2008).
+
+        The right leg follows the data's mean hip flexion, adduction and internal rotation,
+        knee flexion and ankle dorsiflexion (the 50 samples 0…98 % of the cycle, the 0 %
+        sample averaged with the 100 % one so the cycle closes; see `sim.normative`); the left
+        leg the same curves half a cycle later. Both are converted from the clinical
+        convention to the device's D–H angles (the hip as a rotation, `sim.clinical`) and
+        resampled with a periodic cubic spline (C², periodic). The stride time is
+        T = 2 / (ĉ √(g/L)) from the data's dimensionless cadence ĉ and the child's leg length
+        L (for a published parameter set, its thigh plus shank link lengths).
+
+        Args:
+            speed: ``very_slow``, ``slow``, ``free``, ``fast`` or ``very_fast``.
+            subject: Whose leg length sets the stride time: a preset name, a `Subject`, a
+                `ModelParameters`, or a leg length [m].
+            cycle_duration: Override the stride time [s].
+
+        Returns:
+            The trajectory; t = 0 at the right leg's foot contact.
+        """
+        from ..model.anthropometry import Subject
+        from ..model.parameters import ModelParameters, parameter_set
+        from . import normative as nd
+
+        nd.check_speed(speed)
+        if cycle_duration is not None:
+            period = _positive("cycle_duration", cycle_duration)
+            who = f"{period:g} s given"
+        else:
+            if isinstance(subject, int | float):
+                length = _positive("leg_length", subject)
+                who = f"L = {length:.3f} m"
+            else:
+                if isinstance(subject, ModelParameters):
+                    params = subject
+                elif isinstance(subject, str | Subject):
+                    params = parameter_set(subject)
+                else:
+                    raise ParameterError(
+                        "subject", subject, "a preset, Subject, ModelParameters or leg length"
+                    )
+                length = nd.leg_length(params)
+                who = f"{params.name}, L = {length:.3f} m"
+            period = nd.stride_time(speed, length)
+        data = nd.angles(speed)
+        right = np.radians(
+            np.column_stack(
+                [
+                    nd.periodic(data["hip_adduction"]),
+                    nd.periodic(data["hip_internal_rotation"]),
+                    nd.periodic(data["hip_flexion"]),
+                    nd.periodic(data["knee_flexion"]),
+                    nd.periodic(data["ankle_dorsiflexion"]),
+                ]
+            )
+        )
+        n = right.shape[0]
+        clinical = {"right": right, "left": np.roll(right, -(n // 2), axis=0)}
+        t = period * np.arange(n) / n
+
+        def fail(problem: str, row: int | None = None, column: str | None = None, value=None):
+            raise GaitError("normative gait", problem, row=row, column=column, value=value)
+
+        return cls._from_clinical(
+            t,
+            clinical,
+            period,
+            butterworth=False,
+            cutoff_hz=PAPER_CUTOFF_HZ,
+            source=f"normative gait (Schwartz et al. 2008, {speed}; {who})",
             fail=fail,
         )
 
