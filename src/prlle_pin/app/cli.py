@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -15,7 +16,7 @@ import numpy as np
 from .._io import replace_folder, write_file
 from .._version import __version__
 from ..errors import InertiaRepairWarning, MissingDependencyError, ParameterError, PrlleError
-from ..model.anthropometry import PRESETS, SEXES, Subject
+from ..model.anthropometry import PRESETS, SEGMENT_TABLES, SEXES, Subject
 from ..model.parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, parameter_set
 from ..model.urdf import KINDS, build_urdf
 from ..naming import ACTUATED_JOINTS, SIDES
@@ -51,6 +52,12 @@ def _add_source(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--sex", choices=SEXES, help="custom child: sex")
     group.add_argument("--height", type=float, help="custom child: height [m]")
     group.add_argument("--mass", type=float, help="custom child: body mass [kg]")
+    group.add_argument(
+        "--segments",
+        choices=SEGMENT_TABLES,
+        default=None,
+        help="a child's anthropometric table: jensen (default), deleva or dempster",
+    )
     parser.add_argument(
         "--strict",
         action="store_true",
@@ -81,6 +88,15 @@ def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> Model
             raise ParameterError(
                 "model", None, "--params, --subject or --age/--sex/--height/--mass"
             )
+    segments = getattr(args, "segments", None)
+    if segments is not None:
+        if isinstance(source, str) and source in PRESETS:
+            source = Subject.preset(source)
+        if not isinstance(source, Subject):
+            raise ParameterError(
+                "segments", segments, "a child (--subject or --age/…); published sets keep theirs"
+            )
+        source = dataclasses.replace(source, segments=segments)
     with warnings.catch_warnings():
         warnings.simplefilter(
             "ignore", InertiaRepairWarning
@@ -112,6 +128,8 @@ def _info_dict(params: ModelParameters) -> dict:
             "upper_leg_length_m": s.upper_leg_length,
             "lower_leg_length_m": s.lower_leg_length,
             "foot_length_m": s.foot_length,
+            "heel_to_ankle_m": s.heel_to_ankle,
+            "segments": s.segments,
         }
     if params.device is not None:
         out["device"] = {

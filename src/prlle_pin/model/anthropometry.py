@@ -4,7 +4,12 @@ Sources (each a data file with its citation): segment lengths from the paper's T
 (50th-percentile children, Whitley et al. 2009 / Fryar et al. 2012) as proportions of height,
 interpolated in height between the 8-year-old girl and the 12-year-old boy; segment mass fractions
 from Jensen (1986, 1989) interpolated in age; centre-of-mass positions and radii of gyration from
-de Leva (1996) by sex; preset masses from the CDC 2000 BMI-for-age 50th percentile.
+de Leva (1996) by sex; preset masses from the CDC 2000 BMI-for-age 50th percentile. Other
+segment tables can be chosen (``segments``): de Leva's own adult mass fractions, or Dempster's
+(1955) as tabulated by Winter (2009). The foot extends from the heel, behind the ankle, to the
+toe tip (``data/foot_geometry.csv``), and its centre of mass lies where the chosen table puts it
+on that table's own endpoints (de Leva: heel to toe tip; Dempster: lateral malleolus to the
+second metatarsal head).
 """
 
 from __future__ import annotations
@@ -18,6 +23,8 @@ from ..tables import read_table
 
 SEXES = ("female", "male")
 SEGMENTS = ("thigh", "shank", "foot")
+#: Anthropometric tables a subject's segments can come from (``Subject.segments``).
+SEGMENT_TABLES = ("jensen", "deleva", "dempster")
 #: Ankle joint height above the sole as a fraction of stature (Winter 2009, Fig. 4.1: 0.039 H).
 ANKLE_HEIGHT_FRACTION = 0.039
 AGE_RANGE = (4.0, 18.0)
@@ -35,6 +42,8 @@ class Segment:
         mass: Segment mass [kg].
         com_fraction: Centre of mass from the proximal end, as a fraction of ``length``.
         inertia_diag: Centroidal moments about (longitudinal, sagittal, transverse) axes [kg·m²].
+        start: Position of the table's proximal endpoint along the segment, from the proximal
+            joint [m] (0 for thigh and shank; the foot's heel lies behind the ankle: < 0).
     """
 
     name: str
@@ -42,6 +51,12 @@ class Segment:
     mass: float
     com_fraction: float
     inertia_diag: tuple[float, float, float]
+    start: float = 0.0
+
+    @property
+    def com_from_joint(self) -> float:
+        """Centre of mass along the segment from its proximal joint [m]."""
+        return self.start + self.com_fraction * self.length
 
 
 @dataclass(frozen=True)
@@ -54,6 +69,9 @@ class Subject:
         height: Standing height [m].
         mass: Body mass [kg].
         name: A label for reports.
+        segments: The anthropometric table: ``"jensen"`` (Jensen's children's mass fractions
+            with de Leva's centres of mass and radii of gyration; the default), ``"deleva"``
+            (de Leva 1996, adult) or ``"dempster"`` (Dempster 1955 as tabulated by Winter 2009).
     """
 
     age: float
@@ -61,11 +79,14 @@ class Subject:
     height: float
     mass: float
     name: str = "subject"
+    segments: str = "jensen"
 
     def __post_init__(self) -> None:
         _in_range("age", self.age, AGE_RANGE, "years")
         if self.sex not in SEXES:
             raise ParameterError("sex", self.sex, f"one of {', '.join(SEXES)}")
+        if self.segments not in SEGMENT_TABLES:
+            raise ParameterError("segments", self.segments, f"one of {', '.join(SEGMENT_TABLES)}")
         _in_range("height", self.height, HEIGHT_RANGE, "m")
         _in_range("mass", self.mass, MASS_RANGE, "kg")
 
@@ -104,6 +125,20 @@ class Subject:
         """Heel to toe tip (Table 1's FL) [m]."""
         return self._table1_ratio("FL_cm") * self.height
 
+    def foot_landmark(self, landmark: str) -> float:
+        """A landmark's distance from the heel along the foot [m]: ``ankle`` or ``mt2_head``."""
+        rows = {
+            r["landmark"]: float(r["fraction_from_heel"]) for r in read_table("foot_geometry.csv")
+        }
+        if landmark not in rows:
+            raise ParameterError("landmark", landmark, f"one of {', '.join(rows)}")
+        return rows[landmark] * self.foot_length
+
+    @property
+    def heel_to_ankle(self) -> float:
+        """Heel to ankle joint centre along the foot [m]."""
+        return self.foot_landmark("ankle")
+
     @property
     def ankle_height(self) -> float:
         """Ankle joint centre above the sole [m]."""
@@ -116,30 +151,65 @@ class Subject:
 
     # -- mass properties ------------------------------------------------------------------------
     def mass_fraction(self, segment: str) -> float:
-        """Jensen's segment mass fraction at this age (linear in age, held outside 6–12 y)."""
+        """The segment's fraction of body mass from the chosen table (``segments``).
+
+        Jensen's is linear in age between 6 and 12 years and held outside; de Leva's (by sex)
+        and Dempster's are adult fractions.
+        """
+        if self.segments == "dempster":
+            return float(_dempster(segment)["mass_fraction"])
+        if self.segments == "deleva":
+            return float(_deleva(self.sex, segment)["mass_fraction"])
         rows = read_table("segments_jensen.csv")
         ages = [float(r["age_years"]) for r in rows]
         values = [float(r[f"{segment}_pct"]) / 100.0 for r in rows]
         return float(np.interp(self.age, ages, values))
 
     def segment(self, name: str) -> Segment:
-        """Length, mass, CoM and centroidal inertia of ``thigh``, ``shank`` or ``foot``."""
+        """Length, mass, CoM and centroidal inertia of ``thigh``, ``shank`` or ``foot``.
+
+        Lengths are the chosen table's own endpoints: hip to knee, knee to ankle, and for the
+        foot heel to toe tip (de Leva, Jensen) or lateral malleolus to the second metatarsal
+        head (Dempster), with ``start`` placing that endpoint relative to the ankle.
+        """
         if name not in SEGMENTS:
             raise ParameterError("segment", name, f"one of {', '.join(SEGMENTS)}")
-        row = next(
-            r
-            for r in read_table("segments_deleva1996.csv")
-            if r["sex"] == self.sex and r["segment"] == name
-        )
         length = {
             "thigh": self.upper_leg_length,
             "shank": self.shank_length,
             "foot": self.foot_length,
         }[name]
+        start = -self.heel_to_ankle if name == "foot" else 0.0
         mass = self.mass_fraction(name) * self.mass
-        radii = [float(row[k]) for k in ("r_longitudinal", "r_sagittal", "r_transverse")]
-        inertia = tuple(mass * (r * length) ** 2 for r in radii)
-        return Segment(name, length, mass, float(row["com_fraction"]), inertia)
+        deleva = _deleva(self.sex, name)
+        if self.segments == "dempster":
+            row = _dempster(name)
+            longitudinal = float(row["r_longitudinal"]) * length  # de Leva's, on its length
+            if name == "foot":
+                start = 0.0  # lateral malleolus, at the ankle
+                length = self.foot_landmark("mt2_head") - self.heel_to_ankle
+            r_cm = float(row["r_cm"]) * length
+            radii = (longitudinal, r_cm, r_cm)
+            com_fraction = float(row["com_fraction"])
+        else:
+            radii = tuple(
+                float(deleva[k]) * length for k in ("r_longitudinal", "r_sagittal", "r_transverse")
+            )
+            com_fraction = float(deleva["com_fraction"])
+        inertia = tuple(mass * r**2 for r in radii)
+        return Segment(name, length, mass, com_fraction, inertia, start)
+
+
+def _deleva(sex: str, segment: str):
+    return next(
+        r
+        for r in read_table("segments_deleva1996.csv")
+        if r["sex"] == sex and r["segment"] == segment
+    )
+
+
+def _dempster(segment: str):
+    return next(r for r in read_table("segments_dempster_winter.csv") if r["segment"] == segment)
 
 
 def _in_range(field: str, value: float, bounds: tuple[float, float], unit: str) -> None:

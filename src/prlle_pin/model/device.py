@@ -125,19 +125,31 @@ class Device:
         lengths[3] = subject.shank_length
         return replace(self, lengths=tuple(lengths))
 
-    def link_inertias(self, hip_links: tuple[LinkInertia, LinkInertia]) -> list[LinkInertia]:
+    def link_inertias(
+        self, hip_links: tuple[LinkInertia, LinkInertia], heel: float = 0.0
+    ) -> list[LinkInertia]:
         """The device's own mass properties per link, in D–H frame i [kg, m, kg·m²].
 
         Links 1–2 (hip housings) are taken as given (``hip_links``, from the published model,
         where the child has no mass); links 3–5 are estimated from their shape (data file
         ``device_table3.csv``): a solid cylinder along the link for thigh and shank, a plate for
-        the foot, each with its centre of mass at the link's midpoint on the joint line.
+        the foot, each with its centre of mass at its midpoint on the joint line. The foot
+        plate reaches from ``heel`` behind the ankle to the toe end a₅ ahead of it.
+
+        Args:
+            hip_links: The hip housings' links 1–2.
+            heel: How far the foot plate extends behind the ankle axis [m] (the child's heel).
         """
         rows = read_table("device_table3.csv")
         links = list(hip_links)
         for i in (2, 3, 4):
             row, a, m = rows[i], self.lengths[i], self.masses[i]
-            com = np.array([-a / 2.0, 0.0, 0.0])
+            if i == 4:
+                start = -float(heel)
+                com = np.array([-a + (start + a) / 2.0, 0.0, 0.0])
+                a = a - start  # the plate's length, heel to toe
+            else:
+                com = np.array([-a / 2.0, 0.0, 0.0])
             if row["shape"] == "cylinder":
                 tensor = solid_cylinder(m, a, float(row["radius_mm"]) / 1000, axis=0)
             else:

@@ -215,8 +215,9 @@ def _child_links(subject: Subject, lengths: tuple[float, ...]) -> list[LinkInert
     for name, a in zip(("thigh", "shank", "foot"), lengths[2:], strict=True):
         seg = subject.segment(name)
         if name == "foot":
-            # foot frame 5 sits at the device's toe end, a5 ahead of the ankle
-            com_x = -a + seg.com_fraction * seg.length
+            # foot frame 5 sits at the device's toe end, a5 ahead of the ankle; the foot reaches
+            # from the heel (behind the ankle) to the toe, its CoM on the table's own endpoints
+            com_x = -a + seg.com_from_joint
         else:
             com_x = -a + seg.com_fraction * a
         links.append(LinkInertia(seg.mass, np.array([com_x, 0.0, 0.0]), np.diag(seg.inertia_diag)))
@@ -235,7 +236,7 @@ def _subject_set(subject: Subject, strict: bool) -> ModelParameters:
     legs = {}
     for side in SIDES:
         hip_links = hips.leg(side).exo[:2]
-        exo = device.link_inertias(hip_links)
+        exo = device.link_inertias(hip_links, heel=subject.heel_to_ankle)
         child = _child_links(subject, device.lengths)
         lumped = [e + c for e, c in zip(exo, child, strict=True)]
         leg = LegParameters(

@@ -61,7 +61,14 @@ def _bar(a: float, d: float, radius: float, lateral: float = 0.0) -> dict:
     }
 
 
-def _link_entries(leg: LegParameters, tree: str) -> list[dict]:
+def _link_entries(
+    leg: LegParameters, tree: str, foot: tuple[float, float] | None = None
+) -> list[dict]:
+    """The xacro entries of one tree's links.
+
+    ``foot`` = (heel, toe) along the foot from the ankle [m] (heel < 0) places the foot's
+    visuals; without it (published sets) a 0.2 m box sits at the foot's CoM.
+    """
     links = getattr(leg, tree)
     entries = []
     for i, (row, link) in enumerate(zip(leg.dh, links, strict=True)):
@@ -72,7 +79,12 @@ def _link_entries(leg: LegParameters, tree: str) -> list[dict]:
         visuals = []
         if tree == "exo":
             lateral = 0.0 if i < 2 else 0.07
-            visuals.append(_bar(row.a, row.d, 0.015, lateral))
+            if i == 4 and foot is not None:
+                bar = _bar(row.a - foot[0], row.d, 0.015, lateral)
+                bar["xyz"][0] += foot[0]  # the plate reaches back to the heel
+                visuals.append(bar)
+            else:
+                visuals.append(_bar(row.a, row.d, 0.015, lateral))
             visuals.append(
                 {
                     "type": "cylinder",
@@ -85,13 +97,15 @@ def _link_entries(leg: LegParameters, tree: str) -> list[dict]:
         elif link.mass > 0.0:
             radius = _segment_radius(link, row.a)
             if i == 4:
-                x = row.a + link.com[0]
+                x, length = row.a + link.com[0], 0.2
+                if foot is not None:
+                    x, length = (foot[0] + foot[1]) / 2.0, foot[1] - foot[0]
                 visuals.append(
                     {
                         "type": "box",
                         "xyz": [x, 0.0, row.d],
                         "rpy": [row.alpha, 0, 0],
-                        "size": [0.2, 0.05, 0.07],
+                        "size": [length, 0.05, 0.07],
                     }
                 )
             else:
@@ -146,6 +160,10 @@ def description(params: ModelParameters, kind: str) -> dict:
         "lumped": ("lumped",),
     }[kind]
     base_rpy = [float(v) for v in pin.rpy.matrixToRpy(R_PELVIS_DH0)]
+    foot = None
+    if params.subject is not None:
+        heel = params.subject.heel_to_ankle
+        foot = (-heel, params.subject.foot_length - heel)
     entries = []
     for side in SIDES:
         leg = params.leg(side)
@@ -156,7 +174,7 @@ def description(params: ModelParameters, kind: str) -> dict:
                     "base_xyz": [0.0, 0.0, 0.0],
                     "base_rpy": base_rpy,
                     "material": {"exo": "exoskeleton", "child": "child", "lumped": "lumped"}[tree],
-                    "links": _link_entries(leg, tree),
+                    "links": _link_entries(leg, tree, foot),
                     "braces": brace_placements(leg) if tree in ("exo", "child") else [],
                 }
             )
