@@ -1,0 +1,153 @@
+"""Stance on the ground: each foot's measured ground force, applied at a modelled centre of pressure.
+
+The force is the normative data's anterior–posterior and vertical ground reaction (Schwartz et
+al. 2008, in body weights; no medio-lateral force and no centre of pressure are given), scaled
+by the weight it carries (the child's, plus the device's when the device stands on its foot
+plate). The centre of pressure (CoP) is not measured, so it comes from a model of how it rolls
+along the foot during stance; two are offered, and neither uses the data's joint moments (which
+would make the ankle moment match by construction):
+
+- ``"rockers"`` (default): the three rockers of stance (Perry J., Burnfield J.M. (2010) *Gait
+  Analysis: Normal and Pathological Function*, 2nd ed., SLACK, ch. 3): the heel rocker from foot
+  contact to the opposite foot off, rolling from the heel to under the ankle; the ankle rocker
+  to heel rise (taken as the start of terminal stance, midway between opposite foot off and
+  opposite foot contact, as in Perry's phase boundaries 10–30–50 % of the cycle), from under the
+  ankle to the second metatarsal head; the forefoot and toe rockers to foot off, from the
+  metatarsal head to the toe tip. Piecewise linear in time between those landmarks, with the
+  data's mean event times at the speed class.
+- ``"linear"``: the CoP moves at constant speed from the heel at foot contact to the toe tip at
+  foot off (the constant-speed heel-to-toe progression of simple walking models).
+
+The CoP is a point of the foot's sole (``ankle_height`` below the ankle, along the foot's long
+axis from the ankle), fixed in the foot while it is used, so it rolls with the foot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from . import normative as nd
+
+#: The centre-of-pressure models.
+COP_MODELS = ("rockers", "linear")
+
+
+def check_cop_model(name: str) -> str:
+    """``name`` if it is a CoP model, else ParameterError listing them."""
+    if name not in COP_MODELS:
+        raise ParameterError("cop_model", name, f"one of {', '.join(COP_MODELS)}")
+    return name
+
+
+@dataclass(frozen=True)
+class FootGeometry:
+    """Where the CoP can be on one foot, along its long axis from the ankle [m].
+
+    Attributes:
+        heel: Heel (negative: behind the ankle) [m].
+        mt2: Second metatarsal head [m].
+        toe: Toe tip [m].
+        sole: Sole below the ankle joint centre [m] (positive).
+    """
+
+    heel: float
+    mt2: float
+    toe: float
+    sole: float
+
+    @classmethod
+    def of(cls, subject) -> FootGeometry:
+        """The geometry of a `Subject`'s foot."""
+        heel = subject.heel_to_ankle
+        return cls(
+            -heel,
+            subject.foot_landmark("mt2_head") - heel,
+            subject.foot_length - heel,
+            subject.ankle_height,
+        )
+
+
+def cop_along_foot(
+    fraction: np.ndarray, speed: str, foot: FootGeometry, model: str = "rockers"
+) -> np.ndarray:
+    """CoP along the foot from the ankle [m] at fractions of the gait cycle (0 = foot contact).
+
+    Args:
+        fraction: Cycle fraction(s) in [0, 1) since this foot's contact.
+        speed: The speed class (its event times shape the ``rockers`` model).
+        foot: The foot's geometry.
+        model: ``"rockers"`` or ``"linear"``.
+
+    Returns:
+        The CoP's distance ahead of the ankle [m]; after foot off it stays at the toe tip.
+    """
+    check_cop_model(model)
+    f = np.asarray(fraction, dtype=float)
+    off = nd.foot_off(speed)
+    if model == "linear":
+        knots = [0.0, off]
+        where = [foot.heel, foot.toe]
+    else:
+        opposite_off = nd.event("Opposite Foot Off", speed)
+        heel_rise = 0.5 * (opposite_off + nd.event("Opposite Foot Contact", speed))
+        knots = [0.0, opposite_off, heel_rise, off]
+        where = [foot.heel, 0.0, foot.mt2, foot.toe]
+    return np.interp(f, knots, where)
+
+
+class GroundReaction:
+    """One foot's ground force [N] (world frame: x forward, z up) and CoP over the cycle.
+
+    Args:
+        speed: The speed class of the data.
+        weight: The weight this foot's force is scaled by [N] (body weight of the child, plus
+            the device's when it stands on its plate).
+        period: The stride time [s].
+        foot: The foot's geometry (see `FootGeometry`).
+        phase: This foot's contact time in the cycle [s] (0 right, period/2 left).
+        cop_model: ``"rockers"`` or ``"linear"``.
+    """
+
+    def __init__(
+        self,
+        speed: str,
+        weight: float,
+        period: float,
+        foot: FootGeometry,
+        *,
+        phase: float = 0.0,
+        cop_model: str = "rockers",
+    ) -> None:
+        self.speed = nd.check_speed(speed)
+        self.cop_model = check_cop_model(cop_model)
+        if not (np.isfinite(weight) and weight >= 0.0):
+            raise ParameterError("weight", weight, "a weight ≥ 0 [N]")
+        if not (np.isfinite(period) and period > 0.0):
+            raise ParameterError("period", period, "a positive stride time [s]")
+        self.weight = float(weight)
+        self.period = float(period)
+        self.phase = float(phase)
+        self.foot = foot
+        grf = nd.ground_force(speed)
+        self._pct = nd.PERCENT / 100.0
+        self._fx = grf["anterior"] * self.weight
+        self._fz = np.clip(grf["vertical"], 0.0, None) * self.weight
+
+    def fraction(self, t: np.ndarray) -> np.ndarray:
+        """This foot's cycle fraction in [0, 1) at times ``t`` [s]."""
+        return np.mod((np.asarray(t, dtype=float) - self.phase) / self.period, 1.0)
+
+    def force(self, t: np.ndarray) -> np.ndarray:
+        """Ground force on the foot (…, 3) [N] in the world frame (x forward, y left, z up)."""
+        f = self.fraction(t)
+        fx = np.interp(f, self._pct, self._fx)
+        fz = np.interp(f, self._pct, self._fz)
+        return np.stack([fx, np.zeros_like(fx), fz], axis=-1)
+
+    def cop_in_foot(self, t: np.ndarray) -> np.ndarray:
+        """The CoP (…, 2): distance ahead of the ankle along the foot [m] and sole depth [m]."""
+        x = cop_along_foot(self.fraction(t), self.speed, self.foot, self.cop_model)
+        return np.stack([x, np.full_like(x, -self.foot.sole)], axis=-1)

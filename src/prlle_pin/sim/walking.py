@@ -1,0 +1,152 @@
+"""Inverse dynamics along a prescribed walking motion: pelvis orientation, base acceleration, ground.
+
+A Pinocchio model of the child (or the lumped legs) whose pelvis may turn as measured (a
+spherical Z–Y–X root joint whose q, q̇, q̈ are prescribed and whose torques are not used),
+whose base may accelerate (a change of gravity to g − a_b), and whose feet may carry a ground
+force at a modelled centre of pressure (an external force on the foot body, ``fext`` of
+`pinocchio.rnea` in the ankle joint's local frame). The joint torques are those the legs' joints
+must supply to follow the motion.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ParameterError
+from ..model.parameters import ModelParameters
+from ..model.urdf import build_urdf, load_pinocchio, tree_prefix
+from ..naming import JOINTS, SIDES
+from .ground import GroundReaction
+
+#: The trees a walking model can be built of.
+TREES = {"child": "child", "lumped": "lumped"}
+
+
+class WalkingInverseDynamics:
+    """Joint torques along a motion with the pelvis's orientation and a ground force.
+
+    Args:
+        params: The parameter set.
+        tree: ``"child"`` (the child alone) or ``"lumped"`` (child and device as one leg).
+        pelvis_orientation: Give the model a spherical root joint for the pelvis's rotation.
+    """
+
+    def __init__(
+        self, params: ModelParameters, tree: str = "child", *, pelvis_orientation: bool = True
+    ) -> None:
+        if tree not in TREES:
+            raise ParameterError("tree", tree, f"one of {', '.join(TREES)}")
+        kind = TREES[tree]
+        urdf = build_urdf(params, kind)
+        if pelvis_orientation:
+            try:
+                self.model = pin.buildModelFromXML(urdf, pin.JointModelSphericalZYX())
+            except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError
+                raise ParameterError("urdf", kind, "a loadable URDF") from exc
+        else:
+            self.model = load_pinocchio(urdf)
+        self.params = params
+        self.data = self.model.createData()
+        self.gravity = np.array([0.0, 0.0, -params.gravity])
+        self.root = 3 if pelvis_orientation else 0
+        self.qi = np.array(
+            [
+                self.model.idx_qs[self.model.getJointId(tree_prefix(s, tree) + j)]
+                for s in SIDES
+                for j in JOINTS
+            ]
+        )
+        self.vi = np.array(
+            [
+                self.model.idx_vs[self.model.getJointId(tree_prefix(s, tree) + j)]
+                for s in SIDES
+                for j in JOINTS
+            ]
+        )
+        self.ankle = {s: self.model.getJointId(tree_prefix(s, tree) + "ankle") for s in SIDES}
+        q0 = pin.neutral(self.model)
+        pin.forwardKinematics(self.model, self.data, q0)
+        # the foot's long axis (ankle to toe) and the downward normal, in the ankle's body frame
+        self._axis = {}
+        self._down = {}
+        for s in SIDES:
+            r = self.data.oMi[self.ankle[s]].rotation
+            self._axis[s] = r.T @ np.array([1.0, 0.0, 0.0])
+            self._down[s] = r.T @ np.array([0.0, 0.0, -1.0])
+        self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
+
+    def cop_body(self, side: str, along: float, depth: float) -> np.ndarray:
+        """A point of the foot in the ankle's body frame: ``along`` ahead, ``−depth`` below [m]."""
+        return along * self._axis[side] - depth * self._down[side]
+
+    def torques(
+        self,
+        t: np.ndarray,
+        gait,
+        *,
+        pelvis=None,
+        grounds: Mapping[str, GroundReaction] | None = None,
+        base_gravity: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
+        """Inverse dynamics at each time.
+
+        Args:
+            t: Times [s] (N,).
+            gait: A `GaitTrajectory` (the legs' D–H angles).
+            pelvis: A `PelvisMotion` (needs ``pelvis_orientation=True``), or None (upright).
+            grounds: ``side -> GroundReaction`` for the feet on the ground, or None.
+            base_gravity: Effective gravity g − a_b per time (N, 3) [m/s²], or None (g).
+
+        Returns:
+            ``tau`` (N, 10) [N·m] in SIDES × JOINTS order, ``force`` and ``cop``
+            (N, 2, 3) per side: ground force [N] and CoP [m] in the world frame (NaN off).
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        n = t.shape[0]
+        if pelvis is not None and self.root == 0:
+            raise ParameterError("pelvis", "given", "a model built with pelvis_orientation=True")
+        desired = gait.desired_both(t)
+        q = np.tile(pin.neutral(self.model), (n, 1))
+        v = np.zeros((n, self.model.nv))
+        a = np.zeros((n, self.model.nv))
+        for k, s in enumerate(SIDES):
+            qs, vs, as_ = desired[s]
+            q[:, self.qi[5 * k : 5 * k + 5]] = qs
+            v[:, self.vi[5 * k : 5 * k + 5]] = vs
+            a[:, self.vi[5 * k : 5 * k + 5]] = as_
+        if pelvis is not None:
+            pq, pv, pa = pelvis.euler(t)
+            q[:, :3], v[:, :3], a[:, :3] = pq, pv, pa
+        forces = {}
+        cops = {}
+        grounds = grounds or {}
+        for s, g in grounds.items():
+            forces[s] = g.force(t)
+            cops[s] = g.cop_in_foot(t)
+        tau = np.empty((n, len(SIDES) * len(JOINTS)))
+        force_out = np.full((n, len(SIDES), 3), np.nan)
+        cop_out = np.full((n, len(SIDES), 3), np.nan)
+        fext = pin.StdVec_Force()
+        for _ in range(self.model.njoints):
+            fext.append(pin.Force.Zero())
+        for i in range(n):
+            self.model.gravity.linear = self.gravity if base_gravity is None else base_gravity[i]
+            pin.forwardKinematics(self.model, self.data, q[i])
+            for j in range(self.model.njoints):
+                fext[j] = pin.Force.Zero()
+            for k, s in enumerate(SIDES):
+                if s not in forces:
+                    continue
+                oMi = self.data.oMi[self.ankle[s]]
+                point = oMi.act(self.cop_body(s, *cops[s][i]))
+                f = forces[s][i]
+                fext[self.ankle[s]] = oMi.actInv(pin.Force(f, np.cross(point, f)))
+                force_out[i, k] = f
+                cop_out[i, k] = point
+            full = pin.rnea(self.model, self.data, q[i], v[i], a[i], fext)
+            tau[i] = full[self.vi]
+        self.model.gravity.linear = self.gravity
+        return {"tau": tau, "force": force_out, "cop": cop_out}
