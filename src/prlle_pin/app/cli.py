@@ -21,6 +21,8 @@ from ..model.parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, para
 from ..model.urdf import KINDS, build_urdf
 from ..naming import ACTUATED_JOINTS, SIDES
 from ..sim.active import ACTUATORS
+from ..sim.ground import COP_MODELS
+from ..sim.normative import SPEEDS as NORMATIVE_SPEEDS
 from ..sim.plant import BRACES, PLANTS
 from ..sim.result import RUN_FILES, to_json
 from .meshcat_server import DEFAULT_HOST, DEFAULT_PORT
@@ -504,6 +506,42 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_validate_walking(args: argparse.Namespace) -> int:
+    """Run ``prlle validate walking``: the child alone against the normative moments."""
+    from ..results.plots import save_figure
+    from ..studies.validate import figure, summary_lines, validate_walking, write_moments_csv
+
+    validation = validate_walking(
+        args.subject,
+        args.speed,
+        segments=args.segments,
+        cop_model=args.cop_model,
+        pelvis_orientation=not args.no_pelvis_orientation,
+        pelvis_acceleration=not args.no_pelvis_acceleration,
+        ground=not args.no_ground,
+    )
+    if args.out:
+        out = Path(args.out)
+        names = {"moments.csv", "moments.png", "validation.json"}
+        with replace_folder(out, owned=lambda e: e.name in names) as tmp:
+            write_moments_csv(validation, tmp / "moments.csv")
+            write_file(tmp / "validation.json", to_json(validation.to_json()))
+            save_figure(figure(validation), tmp / "moments.png")
+    if args.json:
+        print(to_json(validation.to_json()))
+    else:
+        print(
+            f"{validation.subject} at {validation.speed} speed: "
+            f"stride {validation.stride_time:.3f} s, "
+            f"foot off {100 * validation.foot_off:.0f} %, {validation.segments} segments, "
+            f"{validation.cop_model} CoP"
+        )
+        print("\n".join(summary_lines(validation)))
+        if args.out:
+            print(f"wrote {args.out}")
+    return 0
+
+
 _SOURCE_OPTIONS = ("params", "subject", "age", "sex", "height", "mass")
 
 
@@ -734,6 +772,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", default=None, help="dask (a local cluster) or a tcp://host:port address"
     )
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("validate", help="check the model against measured children")
+    checks = p.add_subparsers(dest="check", required=True, parser_class=_Parser)
+    p = checks.add_parser(
+        "walking", help="the child alone along the normative gait vs Schwartz et al. 2008"
+    )
+    p.add_argument("--subject", choices=tuple(PRESETS), default="boy10")
+    p.add_argument("--speed", choices=NORMATIVE_SPEEDS, default="free")
+    p.add_argument("--segments", choices=SEGMENT_TABLES, default=None, help="default jensen")
+    p.add_argument("--cop-model", choices=COP_MODELS, default="rockers")
+    p.add_argument("--no-pelvis-orientation", action="store_true")
+    p.add_argument("--no-pelvis-acceleration", action="store_true")
+    p.add_argument("--no-ground", action="store_true")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", default=None, help="write moments.csv, moments.png, validation.json")
+    p.set_defaults(func=_cmd_validate_walking)
 
     p = sub.add_parser("view", help="show the model and play a saved run in the browser")
     _add_source(p)

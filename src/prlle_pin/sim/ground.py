@@ -1,4 +1,4 @@
-"""Stance on the ground: each foot's measured ground force, applied at a modelled centre of pressure.
+"""Stance on the ground: each foot's measured ground force at a modelled centre of pressure.
 
 The force is the normative data's anterior–posterior and vertical ground reaction (Schwartz et
 al. 2008, in body weights; no medio-lateral force and no centre of pressure are given), scaled

@@ -1,4 +1,4 @@
-"""Inverse dynamics along a prescribed walking motion: pelvis orientation, base acceleration, ground.
+"""Inverse dynamics along a walking motion: pelvis orientation, base acceleration, ground force.
 
 A Pinocchio model of the child (or the lumped legs) whose pelvis may turn as measured (a
 spherical Z–Y–X root joint whose q, q̇, q̈ are prescribed and whose torques are not used),
