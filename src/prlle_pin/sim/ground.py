@@ -148,6 +148,6 @@ class GroundReaction:
         return np.stack([fx, np.zeros_like(fx), fz], axis=-1)
 
     def cop_in_foot(self, t: np.ndarray) -> np.ndarray:
-        """The CoP (…, 2): distance ahead of the ankle along the foot [m] and sole depth [m]."""
+        """The CoP (…, 2) in the foot: ahead of the ankle [m], depth below the ankle [m]."""
         x = cop_along_foot(self.fraction(t), self.speed, self.foot, self.cop_model)
-        return np.stack([x, np.full_like(x, -self.foot.sole)], axis=-1)
+        return np.stack([x, np.full_like(x, self.foot.sole)], axis=-1)

@@ -79,8 +79,8 @@ class WalkingInverseDynamics:
         self.mass = float(sum(inertia.mass for inertia in self.model.inertias))
 
     def cop_body(self, side: str, along: float, depth: float) -> np.ndarray:
-        """A point of the foot in the ankle's body frame: ``along`` ahead, ``−depth`` below [m]."""
-        return along * self._axis[side] - depth * self._down[side]
+        """A point of the foot in the ankle's body frame: ``along`` ahead, ``depth`` below [m]."""
+        return along * self._axis[side] + depth * self._down[side]
 
     def torques(
         self,

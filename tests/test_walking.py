@@ -1,0 +1,186 @@
+"""Walking physics: CoP models, ground force, pelvis motion, inverse dynamics signs and the check."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from prlle_pin import Subject, parameter_set
+from prlle_pin.app.cli import main
+from prlle_pin.naming import JOINTS
+from prlle_pin.sim import normative as nd
+from prlle_pin.sim.clinical import CLINICAL_SIGNS
+from prlle_pin.sim.gait import GaitTrajectory
+from prlle_pin.sim.ground import COP_MODELS, FootGeometry, GroundReaction, cop_along_foot
+from prlle_pin.sim.pelvis import PelvisMotion, base_gravity, pelvis_rotation, zyx_angles
+from prlle_pin.sim.walking import WalkingInverseDynamics
+from prlle_pin.studies.validate import validate_walking
+
+BOY = Subject.preset("boy10")
+PARAMS = parameter_set(BOY)
+FOOT = FootGeometry.of(BOY)
+
+
+class _Load:
+    """A constant ground force [N] at a fixed point of the foot (along [m], depth [m])."""
+
+    def __init__(self, force, along, depth=0.0):
+        self.f = np.asarray(force, dtype=float)
+        self.p = (along, depth)
+
+    def force(self, t):
+        return np.tile(self.f, (np.size(t), 1))
+
+    def cop_in_foot(self, t):
+        return np.tile(self.p, (np.size(t), 1))
+
+
+class _Tilt:
+    """A constant pelvis orientation as Z–Y–X root angles [rad]."""
+
+    def __init__(self, zyx):
+        self.zyx = np.asarray(zyx, dtype=float)
+
+    def euler(self, t):
+        n = np.size(t)
+        return np.tile(self.zyx, (n, 1)), np.zeros((n, 3)), np.zeros((n, 3))
+
+
+STILL = GaitTrajectory.from_samples(
+    np.arange(10.0), np.zeros((10, 5)), side="right", cycle_duration=12.0
+)
+
+
+def _internal(tau, joint):
+    """The data-convention internal moment [N·m] of the right leg's joint from RNEA torques."""
+    j = JOINTS.index(joint)
+    return -CLINICAL_SIGNS["right"][j] * tau[0, j]
+
+
+@pytest.mark.parametrize("model", COP_MODELS)
+def test_cop_rolls_from_heel_to_toe(model):
+    """Both CoP models start at the heel at foot contact, end at the toe tip at foot off, never go back."""
+    f = np.linspace(0.0, nd.foot_off("free"), 200)
+    x = cop_along_foot(f, "free", FOOT, model)
+    assert x[0] == pytest.approx(FOOT.heel) and x[-1] == pytest.approx(FOOT.toe)
+    assert np.all(np.diff(x) >= -1e-15)
+    assert FOOT.heel < 0.0 < FOOT.mt2 < FOOT.toe
+
+
+def test_ground_force_is_the_data_times_weight_and_the_left_foot_is_half_a_cycle_later():
+    """The right foot's vertical force at the data's grid is the data × weight; the left's is shifted by T/2."""
+    weight, period = 400.0, 1.2
+    right = GroundReaction("free", weight, period, FOOT)
+    left = GroundReaction("free", weight, period, FOOT, phase=period / 2)
+    t = period * nd.PERCENT[:-1] / 100
+    vertical = nd.ground_force("free")["vertical"][:-1]
+    np.testing.assert_allclose(right.force(t)[:, 2], np.clip(vertical, 0, None) * weight)
+    np.testing.assert_allclose(left.force(t + period / 2), right.force(t), atol=1e-9)
+    assert np.all(right.force(t)[:, 1] == 0.0)
+
+
+def test_known_ground_load_gives_known_internal_moments():
+    """Without gravity or motion, a vertical force F at d ahead of the ankle (sole depth 0) gives
+    ankle plantarflexor +F·d, knee flexor −F·(d + x_ankle − x_knee), hip extensor +F·(d + x_ankle − x_hip)."""
+    model = WalkingInverseDynamics(PARAMS, "child", pelvis_orientation=False)
+    force, d = 300.0, 0.08
+    load = {"right": _Load([0.0, 0.0, force], d)}
+    out = model.torques(np.zeros(1), STILL, grounds=load, base_gravity=np.zeros((1, 3)))
+    tau = out["tau"]
+    import pinocchio as pin
+
+    pin.forwardKinematics(model.model, model.data, pin.neutral(model.model))
+    x = {
+        k: model.data.oMi[model.model.getJointId(f"right_child_{k}")].translation[0]
+        for k in ("hip_sagittal", "knee", "ankle")
+    }
+    assert _internal(tau, "ankle") == pytest.approx(force * d, rel=1e-9)
+    assert _internal(tau, "knee") == pytest.approx(-force * (d + x["ankle"] - x["knee"]), rel=1e-9)
+    assert _internal(tau, "hip_sagittal") == pytest.approx(
+        force * (d + x["ankle"] - x["hip_sagittal"]), rel=1e-9
+    )
+    np.testing.assert_allclose(out["cop"][0, 0, 0], x["ankle"] + d, atol=1e-12)
+
+
+def test_backward_ground_force_below_the_ankle_gives_a_dorsiflexor_moment():
+    """A posterior (braking) force at the sole, h below the ankle, needs an internal dorsiflexor moment −|F|·h."""
+    model = WalkingInverseDynamics(PARAMS, "child", pelvis_orientation=False)
+    force, h = 100.0, 0.05
+    load = {"right": _Load([-force, 0.0, 0.0], 0.0, h)}
+    tau = model.torques(np.zeros(1), STILL, grounds=load, base_gravity=np.zeros((1, 3)))["tau"]
+    assert _internal(tau, "ankle") == pytest.approx(-force * h, rel=1e-9)
+
+
+def test_constant_pelvis_tilt_equals_rotated_gravity():
+    """A constant pelvis rotation R gives the leg torques of an upright pelvis under gravity Rᵀg."""
+    zyx = np.array([0.1, 0.2, -0.05])
+    tilted = WalkingInverseDynamics(PARAMS, "child", pelvis_orientation=True)
+    upright = WalkingInverseDynamics(PARAMS, "child", pelvis_orientation=False)
+    gait = GaitTrajectory.normative("free", PARAMS)
+    t = np.linspace(0.0, gait.period, 7)
+    a = tilted.torques(t, gait, pelvis=_Tilt(zyx))["tau"]
+    import pinocchio as pin
+
+    z, y, x = zyx
+    rot = pin.utils.rotate("z", z) @ pin.utils.rotate("y", y) @ pin.utils.rotate("x", x)
+    g = rot.T @ np.array([0.0, 0.0, -PARAMS.gravity])
+    b = upright.torques(t, gait, base_gravity=np.tile(g, (len(t), 1)))["tau"]
+    np.testing.assert_allclose(a, b, atol=1e-10)
+
+
+def test_pelvis_angles_round_trip_and_base_gravity():
+    """Z–Y–X angles rebuild the clinical pelvis rotation; g − a_b is −ΣF/m (so 1 BW up cancels g)."""
+    r = pelvis_rotation(0.2, 0.07, -0.1)
+    z, y, x = zyx_angles(r)
+    c, s = np.cos, np.sin
+    rz = np.array([[c(z), -s(z), 0], [s(z), c(z), 0], [0, 0, 1]])
+    ry = np.array([[c(y), 0, s(y)], [0, 1, 0], [-s(y), 0, c(y)]])
+    rx = np.array([[1, 0, 0], [0, c(x), -s(x)], [0, s(x), c(x)]])
+    np.testing.assert_allclose(rz @ ry @ rx, r, atol=1e-14)
+    np.testing.assert_allclose(base_gravity(np.array([0.0, 0.0, 38.0 * 9.81]), 38.0), [0, 0, -9.81])
+    motion = PelvisMotion("free", 1.0)
+    tilt = nd.angles("free")["pelvis_tilt"]
+    # anterior tilt turns the forward axis down: R x̂ has z = −sin(tilt)
+    for k in (5, 20, 40):
+        fwd = motion.rotation(k / 50) @ np.array([1.0, 0.0, 0.0])
+        assert -np.degrees(np.arcsin(fwd[2])) == pytest.approx(tilt[k], abs=0.2)
+
+
+def test_boy10_free_speed_meets_the_floors_it_meets():
+    """boy10 at free speed: knee and ankle in stance, and hip, knee and ankle in swing, meet the issue's floors."""
+    v = validate_walking("boy10", "free")
+    for moment, phase in [
+        ("knee_extension", "stance"),
+        ("ankle_plantarflexion", "stance"),
+        ("hip_extension", "swing"),
+        ("knee_extension", "swing"),
+        ("ankle_plantarflexion", "swing"),
+    ]:
+        assert v.phases[moment][phase].passes, (moment, phase, v.phases[moment][phase])
+    assert v.phases["hip_extension"]["stance"].r > 0.85
+
+
+def test_pelvis_tilt_matters_for_the_stance_hip():
+    """Without the pelvis's orientation the stance hip moment is off by more than 1 N·m/kg RMS."""
+    v = validate_walking("boy10", "free", pelvis_orientation=False)
+    assert v.phases["hip_extension"]["stance"].rms > 1.0
+
+
+def test_validate_cli_writes_moments_and_figure(tmp_path):
+    """``prlle validate walking --out`` writes moments.csv on the 2 % grid and a PNG figure."""
+    out = tmp_path / "val"
+    assert (
+        main(["validate", "walking", "--subject", "girl8", "--speed", "slow", "--out", str(out)])
+        == 0
+    )
+    lines = (out / "moments.csv").read_text().splitlines()
+    assert lines[0] == (
+        "percent_cycle,hip_extension_nm_per_kg,knee_extension_nm_per_kg,"
+        "ankle_plantarflexion_nm_per_kg"
+    )
+    assert len(lines) == 52
+    assert (out / "moments.png").stat().st_size > 10_000
+    summary = json.loads((out / "validation.json").read_text())
+    assert summary["speed"] == "slow" and "hip_extension" in summary["moments_nm_per_kg"]
