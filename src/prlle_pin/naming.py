@@ -59,3 +59,27 @@ def timeseries_columns(child_joints: bool = False) -> list[str]:
             cols += [brace_column(side, brace, k) for k in BRACE_QUANTITIES]
         cols += [foot_column(side, k) for k in FOOT_AXES]
     return cols
+
+
+#: Ground reaction force components [N] and centre-of-pressure axes [m] of walking runs.
+GRF_COMPONENTS = ("fx", "fy", "fz")
+COP_AXES = ("x", "y", "z")
+
+
+def grf_column(side: str, component: str) -> str:
+    """``"right.grf.fz"``: one foot's ground force component in the world frame [N]."""
+    return f"{side}.grf.{component}"
+
+
+def cop_column(side: str, axis: str) -> str:
+    """``"right.cop.x"``: one foot's centre of pressure in the world frame [m]."""
+    return f"{side}.cop.{axis}"
+
+
+def ground_columns() -> list[str]:
+    """The optional ground columns of a walking run's ``timeseries.csv``, in order."""
+    cols = []
+    for side in SIDES:
+        cols += [grf_column(side, c) for c in GRF_COMPONENTS]
+        cols += [cop_column(side, a) for a in COP_AXES]
+    return cols

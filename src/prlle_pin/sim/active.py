@@ -98,6 +98,7 @@ def simulate_active(
     transverse_stiffness: float = 100.0,
     transverse_damping: float = 0.5,
     progress: bool = False,
+    walking="auto",
 ) -> SimulationResult:
     """Run the active-user scenario at assist fraction ``assist``.
 
@@ -125,6 +126,10 @@ def simulate_active(
             [N·m/rad].
         transverse_damping: Its damper [N·m·s/rad].
         progress: Show a progress bar.
+        walking: The walking loads (`sim.walking_loads.WalkingLoads`); ``"auto"`` (default)
+            turns them on for a normative gait only; None: none. The ground force acts on the
+            device's foot plate (coupled) or the lumped foot, and enters both computed torques
+            (the device's reference τ_ref = C·τ_CTC is its share of the real load).
 
     Returns:
         The run, with the passive run's columns (τ_exo the delivered torque, τ_child the child's,
@@ -225,6 +230,48 @@ def simulate_active(
             a = coupled.acceleration(q, v, tau_full)
         return a, sdot, (tau_exo, tau_child, tau_ref)
 
+    from .walking_loads import FootLoad, LoadGrid, ankle_ids, ground_series, resolve_walking
+
+    loads = resolve_walking(walking, params, gait)
+    if loads is not None:
+        plant_feet = FootLoad(model, ankle_ids(model, "exo" if coupled is not None else "lumped"))
+        ctc_feet = FootLoad(internal, ankle_ids(internal, "lumped"))
+        grid = LoadGrid(loads, n, dt)
+        models = {id(m): m for m in (model, internal)}.values()
+        nominal = np.array([0.0, 0.0, -params.gravity])
+
+        def f(q, v, s, j):
+            g = grid.gravity[j]
+            for m in models:
+                m.gravity.linear = g
+            qe, ve = q[ex], v[ex]
+            tau_ref = assist * (
+                device_ctc(qe, ve, qd[j], vd[j], ad[j]) - ctc_feet.generalized_at(qe, grid, j)
+            )
+            tau_ref[idle] = 0.0
+            tau_exo = -transverse_stiffness * qe - transverse_damping * ve
+            tau_exo[motor] = 0.0
+            if bank is None:
+                tau_exo[motor] = tau_ref[motor]
+                sdot = None
+            else:
+                tau_exo[motor] = bank.torque(s)
+                sdot = bank.derivative(s, tau_ref[motor])
+            qc = q[cx]
+            tau_child = (
+                child_ctc(qc, v[cx], qd[j], vd[j], ad[j])
+                - ctc_feet.generalized_at(qc, grid, j)
+                - tau_exo
+            )
+            extern = plant_feet.generalized_at(q, grid, j)
+            if coupled is None:
+                a = sim.acceleration(q, v, tau_exo + tau_child + extern)
+            else:
+                tau_full[ex] = tau_exo
+                tau_full[cx] = tau_child
+                a = coupled.acceleration(q, v, tau_full + extern)
+            return a, sdot, (tau_exo, tau_child, tau_ref)
+
     log = RunLog(n, nv)
 
     def record(k, q, v, _s, a, out):
@@ -238,6 +285,11 @@ def simulate_active(
     s0 = None if bank is None else np.zeros(bank.state_size)
     label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if coupled is not None else "")
     rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, progress=progress, desc=label)
+    extra = None
+    if loads is not None:
+        for m in models:
+            m.gravity.linear = nominal
+        extra = ground_series(loads, sim.model, log.q, dt)
     metadata = {
         "scenario": "active",
         "assist": assist,
@@ -263,4 +315,6 @@ def simulate_active(
         "package_version": __version__,
         "notes": list(params.notes),
     }
-    return assemble_result(sim, log, (qd, vd, ad), metadata, coupled is not None)
+    if loads is not None:
+        metadata["walking"] = loads.description()
+    return assemble_result(sim, log, (qd, vd, ad), metadata, coupled is not None, extra=extra)

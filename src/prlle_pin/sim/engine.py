@@ -113,8 +113,12 @@ def assemble_result(
     metadata: dict,
     coupled: bool,
     dt: float | None = None,
+    extra: dict[str, np.ndarray] | None = None,
 ) -> SimulationResult:
-    """The `SimulationResult` of a run from its log and half-step desired grid."""
+    """The `SimulationResult` of a run from its log and half-step desired grid.
+
+    ``extra`` adds columns (a walking run's ground columns).
+    """
     n = len(log.q) - 1
     t = np.arange(n + 1) * float(metadata["dt"] if dt is None else dt)
     qd, vd, ad = desired
@@ -147,6 +151,8 @@ def assemble_result(
         foot = _foot_points(sim, log.q, side)
         for axis, values in zip("xyz", foot.T, strict=True):
             arrays[foot_column(side, axis)] = values
+    if extra:
+        arrays.update(extra)
     return SimulationResult.from_arrays(t, arrays, metadata, child_joints=coupled)
 
 

@@ -210,6 +210,8 @@ class GaitTrajectory:
         self._period = float(period)
         self.source = source
         self.cutoff_hz = cutoff_hz
+        #: The speed class of a normative gait (`normative`), else None.
+        self.normative_speed: str | None = None
 
     @property
     def description(self) -> str:
@@ -541,7 +543,7 @@ class GaitTrajectory:
         def fail(problem: str, row: int | None = None, column: str | None = None, value=None):
             raise GaitError("normative gait", problem, row=row, column=column, value=value)
 
-        return cls._from_clinical(
+        gait = cls._from_clinical(
             t,
             clinical,
             period,
@@ -550,6 +552,8 @@ class GaitTrajectory:
             source=f"normative gait (Schwartz et al. 2008, {speed}; {who})",
             fail=fail,
         )
+        gait.normative_speed = speed
+        return gait
 
     @classmethod
     def _build(

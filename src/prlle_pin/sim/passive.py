@@ -76,6 +76,7 @@ def simulate_passive(
     kd: float | np.ndarray | None = None,
     disturbance: Disturbance | None = None,
     progress: bool = False,
+    walking="auto",
 ) -> SimulationResult:
     """The passive-user scenario: the exoskeleton supplies every torque, the child none.
 
@@ -92,6 +93,9 @@ def simulate_passive(
         kd: Derivative gain(s) [1/s]; default 2√kp.
         disturbance: Optional torque disturbance (see `Disturbance`).
         progress: Show a progress bar.
+        walking: The walking loads (`sim.walking_loads.WalkingLoads`: ground force, pelvis
+            orientation and acceleration, in the plant and in the controller's reference);
+            ``"auto"`` (default) turns them on for a normative gait only; None: none.
 
     Returns:
         One row per step from t = 0 to ``duration``, q(0) = 0, q̇(0) = 0.
@@ -135,10 +139,36 @@ def simulate_passive(
             log.q_child[k], log.v_child[k] = x[cx], xv[cx]
             log.wrenches[k] = target.brace_wrenches()
 
+    from .walking_loads import FootLoad, LoadGrid, ankle_ids, ground_series, resolve_walking
+
+    loads = resolve_walking(walking, params, gait)
+    if loads is not None:
+        plant_feet = FootLoad(
+            target.model, ankle_ids(target.model, "exo" if target.coupled else "lumped")
+        )
+        ctc_feet = FootLoad(ctc.model, ankle_ids(ctc.model, "lumped"))
+        grid = LoadGrid(loads, n, dt)
+        models = {id(m): m for m in (target.model, ctc.model)}.values()
+
+        def f(x, xv, _s, j):
+            g = grid.gravity[j]
+            for m in models:
+                m.gravity.linear = g
+            tau = ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) - ctc_feet.generalized_at(x[ex], grid, j)
+            tau = tau + dist[j]
+            tau_full[ex] = tau
+            extern = plant_feet.generalized_at(x, grid, j)
+            return target.acceleration(x, xv, tau_full + extern), None, tau
+
     q0 = np.zeros(target.model.nv)
     diverged = divergence_handler(target.index, target.child_index)
     rk4(f, q0, q0.copy(), None, n, dt, record, diverged, progress=progress, desc=f"passive/{plant}")
     log.tau_ref[:] = log.tau_exo
+    extra = None
+    if loads is not None:
+        for m in models:
+            m.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+        extra = ground_series(loads, sim.model, log.q, dt)
     metadata = {
         "scenario": "passive",
         "parameter_set": params.name,
@@ -155,4 +185,6 @@ def simulate_passive(
         "package_version": __version__,
         "notes": list(params.notes),
     }
-    return assemble_result(sim, log, (qd, vd, ad), metadata, target.coupled)
+    if loads is not None:
+        metadata["walking"] = loads.description()
+    return assemble_result(sim, log, (qd, vd, ad), metadata, target.coupled, extra=extra)

@@ -23,6 +23,7 @@ from ..naming import (
     SIDES,
     brace_column,
     foot_column,
+    ground_columns,
     joint_column,
     timeseries_columns,
 )
@@ -183,6 +184,9 @@ class SimulationResult:
             series[name] = (
                 np.asarray(arrays[name], dtype=float) if name in arrays else np.full(n, np.nan)
             )
+        for name in ground_columns():  # walking runs only
+            if name in arrays:
+                series[name] = np.asarray(arrays[name], dtype=float)
         return cls(series, metadata)
 
     def check(self, source: str = "result") -> None:
@@ -206,7 +210,9 @@ class SimulationResult:
         if not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0.0):
             raise ResultError(source, "column 't' is not finite and strictly increasing")
         for name, values in self.series.items():
-            nan_allowed = "_brace." in name or name.endswith(("_child", ".tau_child"))
+            nan_allowed = (
+                "_brace." in name or ".cop." in name or name.endswith(("_child", ".tau_child"))
+            )
             if not nan_allowed and not np.all(np.isfinite(values)):
                 row = int(np.argmin(np.isfinite(values)))
                 raise ResultError(

@@ -1,0 +1,307 @@
+"""Walking loads on a simulated run: ground force at the CoP, pelvis orientation, base acceleration.
+
+`WalkingLoads` supplies, at any time, what a run on a normative gait adds to the paper's
+scenario: each foot's ground force (the data's, scaled by the weight of the child plus the
+device, which stands on its own foot plate) at the modelled centre of pressure, as generalised
+forces Jᵀf on the plant (on the device's foot plate in the coupled plant, so the foot brace
+carries the child's share) and in the computed torque reference (τ_CTC = M q̈ + h − Jᵀf on the
+lumped model); and the pelvis's measured orientation and whole-body acceleration as the
+effective gravity R(t)ᵀ(g − a_b) in the pelvis frame.
+
+What the simulated runs leave out (the validation's inverse dynamics, `sim.walking`, has it): the
+pelvis's angular velocity and acceleration (its rotation enters as the turning of gravity and
+of the ground force in the pelvis frame, exact for a pelvis held still at each orientation);
+and, as everywhere, the trunk's and arms' own motion. Every part can be switched off; with all
+three off the loads are exactly zero and gravity exactly g, so a run is the paper's run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ParameterError
+from ..model.anthropometry import Subject
+from ..model.device import Device
+from ..model.parameters import ModelParameters
+from ..naming import SIDES
+from .ground import FootGeometry, GroundReaction, check_cop_model
+from .pelvis import PelvisMotion
+
+#: Vertical force (fraction of body weight) above which a foot's CoP is logged (the data's mean
+#: vertical force stays near 0.0006 BW through swing, not exactly zero).
+COP_MIN_LOAD = 0.01
+
+
+class WalkingLoads:
+    """Ground force, pelvis orientation and base acceleration of a run on a normative gait.
+
+    Args:
+        params: The parameter set (its subject's mass and foot; for a published set, the
+            nominal boy10's, the paper's child).
+        gait: A normative `GaitTrajectory` (its speed class and stride time are used).
+        ground: Apply the ground forces.
+        pelvis_orientation: Turn gravity and the ground forces with the measured pelvis.
+        pelvis_acceleration: Accelerate the base with the whole body (a = ΣF/m + g).
+        cop_model: ``"rockers"`` or ``"linear"`` (`sim.ground`).
+        with_device: Whether the device's mass walks too (its weight on the ground force).
+    """
+
+    def __init__(
+        self,
+        params: ModelParameters,
+        gait,
+        *,
+        ground: bool = True,
+        pelvis_orientation: bool = True,
+        pelvis_acceleration: bool = True,
+        cop_model: str = "rockers",
+        with_device: bool = True,
+    ) -> None:
+        speed = getattr(gait, "normative_speed", None)
+        if speed is None and (ground or pelvis_orientation or pelvis_acceleration):
+            raise ParameterError(
+                "gait", getattr(gait, "description", gait), "a normative gait for walking loads"
+            )
+        self.ground = bool(ground)
+        self.pelvis_orientation = bool(pelvis_orientation)
+        self.pelvis_acceleration = bool(pelvis_acceleration) and self.ground
+        self.cop_model = check_cop_model(cop_model)
+        self.child = params.subject if params.subject is not None else Subject.preset("boy10")
+        device = params.device if params.device is not None else Device.paper()
+        self.mass = self.child.mass + (device.total_mass if with_device else 0.0)
+        self.g = np.array([0.0, 0.0, -params.gravity])
+        self.period = float(gait.period)
+        self.foot = FootGeometry.of(self.child)
+        self.reactions = {}
+        if speed is not None:
+            weight = self.mass * params.gravity
+            self.reactions = {
+                s: GroundReaction(
+                    speed,
+                    weight,
+                    self.period,
+                    self.foot,
+                    phase=k * self.period / 2.0,
+                    cop_model=cop_model,
+                )
+                for k, s in enumerate(SIDES)
+            }
+        self.pelvis = PelvisMotion(speed, self.period) if self.pelvis_orientation else None
+
+    @property
+    def active(self) -> bool:
+        """Whether any load is on (False: the run is the paper's scenario exactly)."""
+        return self.ground or self.pelvis_orientation or self.pelvis_acceleration
+
+    def description(self) -> dict:
+        """The settings, for a run's metadata."""
+        return {
+            "ground": self.ground,
+            "pelvis_orientation": self.pelvis_orientation,
+            "pelvis_acceleration": self.pelvis_acceleration,
+            "cop_model": self.cop_model if self.ground else None,
+            "walking_mass_kg": self.mass,
+        }
+
+    def rotation(self, t: float) -> np.ndarray:
+        """The pelvis's rotation in the world at time t [s] (identity when switched off)."""
+        return self.pelvis.rotation(t) if self.pelvis is not None else np.eye(3)
+
+    def rotations(self, t: np.ndarray) -> np.ndarray:
+        """The pelvis's rotations (N, 3, 3) at times t [s] (identities when switched off)."""
+        t = np.asarray(t, dtype=float)
+        if self.pelvis is None:
+            return np.tile(np.eye(3), (t.shape[0], 1, 1))
+        z, y, x = self.pelvis.euler(t)[0].T
+        cz, sz, cy, sy, cx, sx = np.cos(z), np.sin(z), np.cos(y), np.sin(y), np.cos(x), np.sin(x)
+        r = np.empty((t.shape[0], 3, 3))
+        r[:, 0, 0], r[:, 0, 1], r[:, 0, 2] = cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx
+        r[:, 1, 0], r[:, 1, 1], r[:, 1, 2] = sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx
+        r[:, 2, 0], r[:, 2, 1], r[:, 2, 2] = -sy, cy * sx, cy * cx
+        return r
+
+    def world_forces(self, t: float) -> dict[str, np.ndarray]:
+        """Each foot's ground force (3,) [N] in the world frame (empty when switched off)."""
+        if not self.ground:
+            return {}
+        return {s: g.force(np.array([t]))[0] for s, g in self.reactions.items()}
+
+    def gravity(self, t: float) -> np.ndarray:
+        """The effective gravity R(t)ᵀ(g − a_b) [m/s²] in the pelvis (model) frame."""
+        g = self.g
+        if self.pelvis_acceleration:
+            total = sum(self.world_forces(t).values())
+            g = -np.asarray(total, dtype=float) / self.mass
+        if self.pelvis is not None:
+            return self.rotation(t).T @ g
+        return g
+
+
+class LoadGrid:
+    """The loads on RK4's half-step grid t = j·dt/2 (j = 0…2n), precomputed for speed.
+
+    Attributes:
+        gravity: (2n+1, 3) effective gravity in the pelvis frame [m/s²].
+        force: ``side ->`` (2n+1, 3) ground force in the pelvis frame [N].
+        cop: ``side ->`` (2n+1, 2) CoP along the foot and depth below the ankle [m].
+    """
+
+    def __init__(self, loads: WalkingLoads, n: int, dt: float) -> None:
+        t = np.arange(2 * n + 1) * (dt / 2.0)
+        rot = loads.rotations(t)  # (2n+1, 3, 3)
+        world = {s: g.force(t) for s, g in loads.reactions.items()} if loads.ground else {}
+        g = np.tile(loads.g, (t.shape[0], 1))
+        if loads.pelvis_acceleration:
+            g = -sum(world.values()) / loads.mass
+        self.gravity = np.einsum("nji,nj->ni", rot, g)
+        self.force = {s: np.einsum("nji,nj->ni", rot, f) for s, f in world.items()}
+        self.cop = {s: loads.reactions[s].cop_in_foot(t) for s in world}
+
+
+class FootLoad:
+    """Applies the ground forces to one Pinocchio model's feet as generalised forces Jᵀf.
+
+    Args:
+        model: The model (a fixed base in the pelvis frame).
+        ankles: ``side ->`` the joint id of the foot body the ground pushes.
+    """
+
+    def __init__(self, model: pin.Model, ankles: dict[str, int]) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.ankles = dict(ankles)
+        pin.forwardKinematics(model, self.data, pin.neutral(model))
+        self._axis = {}
+        self._down = {}
+        for s, j in self.ankles.items():
+            r = self.data.oMi[j].rotation
+            self._axis[s] = r.T @ np.array([1.0, 0.0, 0.0])
+            self._down[s] = r.T @ np.array([0.0, 0.0, -1.0])
+
+    def point(self, side: str, along: float, depth: float) -> np.ndarray:
+        """A foot point in the ankle's body frame: ``along`` ahead, ``depth`` below [m]."""
+        return along * self._axis[side] + depth * self._down[side]
+
+    def generalized(self, q: np.ndarray, loads: WalkingLoads, t: float) -> np.ndarray:
+        """Σ Jᵀf [N·m] of the ground forces at time t [s] at configuration q."""
+        out = np.zeros(self.model.nv)
+        forces = loads.world_forces(t)
+        if not forces:
+            return out
+        pin.forwardKinematics(self.model, self.data, q)
+        rot = loads.rotation(t)
+        for s, f_world in forces.items():
+            if not np.any(f_world):
+                continue
+            j = self.ankles[s]
+            along, depth = loads.reactions[s].cop_in_foot(np.array([t]))[0]
+            omi = self.data.oMi[j]
+            p = omi.act(self.point(s, along, depth))
+            f = rot.T @ f_world  # in the pelvis (model) frame
+            local = omi.actInv(pin.Force(f, np.cross(p, f)))
+            jac = pin.computeJointJacobian(self.model, self.data, q, j)
+            out += jac.T @ local.vector
+        return out
+
+    def generalized_at(self, q: np.ndarray, grid: LoadGrid, j: int) -> np.ndarray:
+        """Σ Jᵀf [N·m] of the ground forces at half-step j of a `LoadGrid`, configuration q."""
+        out = np.zeros(self.model.nv)
+        if not grid.force:
+            return out
+        pin.forwardKinematics(self.model, self.data, q)
+        for s, forces in grid.force.items():
+            f = forces[j]
+            if not (f[0] or f[1] or f[2]):
+                continue
+            jid = self.ankles[s]
+            along, depth = grid.cop[s][j]
+            p = self.point(s, along, depth)  # in the ankle's body frame
+            fl = self.data.oMi[jid].rotation.T @ f
+            wrench = np.array(
+                [
+                    fl[0],
+                    fl[1],
+                    fl[2],
+                    p[1] * fl[2] - p[2] * fl[1],
+                    p[2] * fl[0] - p[0] * fl[2],
+                    p[0] * fl[1] - p[1] * fl[0],
+                ]
+            )
+            jac = pin.computeJointJacobian(self.model, self.data, q, jid)
+            out += jac.T @ wrench
+        return out
+
+    def cop_world(self, q: np.ndarray, loads: WalkingLoads, t: float) -> dict[str, np.ndarray]:
+        """Each loaded foot's CoP (3,) [m] in the world frame (the pelvis at the origin)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        rot = loads.rotation(t)
+        out = {}
+        for s, g in loads.reactions.items():
+            along, depth = g.cop_in_foot(np.array([t]))[0]
+            p = self.data.oMi[self.ankles[s]].act(self.point(s, along, depth))
+            out[s] = rot @ p
+        return out
+
+
+def resolve_walking(walking, params: ModelParameters, gait) -> WalkingLoads | None:
+    """The loads of a run.
+
+    ``"auto"`` gives a normative gait its default `WalkingLoads` (all on) and any other gait
+    none; None or False gives none; a `WalkingLoads` is used as given.
+    """
+    if walking is None or walking is False:
+        return None
+    if isinstance(walking, str):
+        if walking != "auto":
+            raise ParameterError("walking", walking, "'auto', None or a WalkingLoads")
+        if getattr(gait, "normative_speed", None) is None:
+            return None
+        return WalkingLoads(params, gait)
+    if not isinstance(walking, WalkingLoads):
+        raise ParameterError("walking", walking, "'auto', None or a WalkingLoads")
+    return walking
+
+
+def ankle_ids(model: pin.Model, tree: str) -> dict[str, int]:
+    """``side ->`` the ankle joint id of one tree (``exo``, ``child``, ``lumped``) of a model."""
+    from ..model.urdf import tree_prefix
+
+    return {s: model.getJointId(tree_prefix(s, tree) + "ankle") for s in SIDES}
+
+
+def ground_series(
+    loads: WalkingLoads, lumped_model: pin.Model, q_log: np.ndarray, dt: float
+) -> dict[str, np.ndarray]:
+    """The ``{side}.grf.*`` [N] and ``{side}.cop.*`` [m] columns of a run (world frame).
+
+    Args:
+        loads: The run's loads.
+        lumped_model: The lumped model whose q order ``q_log`` has.
+        q_log: Logged joint angles (n+1, nv) [rad].
+        dt: Step [s].
+    """
+    from ..naming import COP_AXES, GRF_COMPONENTS, cop_column, grf_column
+
+    feet = FootLoad(lumped_model, ankle_ids(lumped_model, "lumped"))
+    n = q_log.shape[0]
+    out = {}
+    for s in SIDES:
+        for c in GRF_COMPONENTS:
+            out[grf_column(s, c)] = np.zeros(n)
+        for a in COP_AXES:
+            out[cop_column(s, a)] = np.full(n, np.nan)
+    if not loads.ground:
+        return out
+    for k in range(n):
+        t = k * dt
+        forces = loads.world_forces(t)
+        cops = feet.cop_world(q_log[k], loads, t)
+        for s in SIDES:
+            f = forces[s]
+            for i, c in enumerate(GRF_COMPONENTS):
+                out[grf_column(s, c)][k] = f[i]
+            if f[2] > COP_MIN_LOAD * loads.mass * -loads.g[2]:
+                for i, a in enumerate(COP_AXES):
+                    out[cop_column(s, a)][k] = cops[s][i]
+    return out
