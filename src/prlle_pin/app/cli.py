@@ -311,6 +311,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         kd=args.kd,
         disturbance=disturbance,
         progress=sys.stderr.isatty(),
+        walking=_walking(args, params, gait),
     )
     out = Path(args.out)
     metrics = passive_metrics(result)
@@ -359,6 +360,7 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     params = _source(args)
     gait = _gait(args, params)
     duration, settle = _timing(args, gait)
+    walking = _walking(args, params, gait)
     results = []
     for level in levels:
         result = simulate_active(
@@ -376,6 +378,7 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
             kp=args.kp,
             kd=args.kd,
             progress=sys.stderr.isatty(),
+            walking=walking,
         )
         results.append(result)
     out = Path(args.out)
@@ -444,14 +447,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaRepairWarning)
         for label, source in zip(labels, sources, strict=True):
-            gait = _gait(args, parameter_set(source))  # a normative stride is each child's own
+            child = parameter_set(source)
+            gait = _gait(args, child)  # a normative stride is each child's own
             duration, settles[label] = _timing(args, gait)
+            walking = _walking(args, child, gait)
             specs += [
                 RunSpec(
                     f"{label}-C{level_key(c)}",
                     "active",
                     source,
-                    {"assist": c, "gait": gait, "duration": duration, **kwargs},
+                    {"assist": c, "gait": gait, "duration": duration, "walking": walking} | kwargs,
                 )
                 for c in levels
             ]
@@ -629,6 +634,39 @@ def _add_gait_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _walking(args: argparse.Namespace, params: ModelParameters, gait):
+    """The walking loads the options ask for ("auto" unless a part is switched off)."""
+    from ..sim.walking_loads import WalkingLoads
+
+    off = {
+        k: getattr(args, f"no_{k}", False)
+        for k in ("ground", "pelvis_orientation", "pelvis_acceleration")
+    }
+    cop = getattr(args, "cop_model", "rockers")
+    if getattr(gait, "normative_speed", None) is None:
+        return None
+    if not any(off.values()) and cop == "rockers":
+        return "auto"
+    return WalkingLoads(params, gait, cop_model=cop, **{k: not v for k, v in off.items()})
+
+
+def _add_walking_options(p: argparse.ArgumentParser) -> None:
+    """Switches of a normative gait's walking loads (ground force, pelvis motion)."""
+    p.add_argument("--no-ground", action="store_true", help="normative gait: no ground force")
+    p.add_argument(
+        "--no-pelvis-orientation", action="store_true", help="normative gait: upright pelvis"
+    )
+    p.add_argument(
+        "--no-pelvis-acceleration", action="store_true", help="normative gait: still pelvis"
+    )
+    p.add_argument(
+        "--cop-model",
+        choices=("rockers", "linear"),
+        default="rockers",
+        help="centre-of-pressure model of the ground force (default rockers)",
+    )
+
+
 def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_help: str) -> None:
     """The options every ``simulate`` scenario shares: gait, time, gains and output."""
     _add_gait_option(p)
@@ -645,6 +683,7 @@ def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_he
         "--butterworth", action="store_true", help="the paper's zero-lag 1.5 Hz low-pass"
     )
     p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
+    _add_walking_options(p)
     p.add_argument("--dt", type=float, default=dt_default, help=dt_help)
     p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
     p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
@@ -749,6 +788,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
     p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
     p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
+    _add_walking_options(p)
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
     p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")
