@@ -360,6 +360,9 @@ def build_report(outcome: Outcome, settings: Settings, out: Path) -> Report:
                 report.figure(
                     path, f"Figure 7{path.stem[4]} ({name}): {path.stem[6:].replace('_', ' ')}"
                 )
+    from .validate import report_section
+
+    report_section(report, figures)
     report.heading("Errata of the paper and what our model shows")
     report.bullets(errata(outcome, settings))
     runs = Table(["run", "wall time [s]"], digits=2)

@@ -166,6 +166,7 @@ def walking_moments(
     pelvis_orientation: bool = True,
     pelvis_acceleration: bool = True,
     ground: bool = True,
+    cycle_duration: float | None = None,
 ) -> tuple[Subject, float, dict[str, np.ndarray]]:
     """Our right-leg internal sagittal moments [N·m/kg] on the data's 2 % grid (51 points).
 
@@ -177,6 +178,7 @@ def walking_moments(
         pelvis_orientation: Turn the pelvis as measured.
         pelvis_acceleration: Accelerate the base with the whole body (needs ``ground``).
         ground: Apply the measured ground forces.
+        cycle_duration: Override the stride time [s] (e.g. the paper's 10 s).
 
     Returns:
         The subject, the stride time [s] and moment -> curve.
@@ -184,7 +186,7 @@ def walking_moments(
     child = _subject(subject, segments)
     check_cop_model(cop_model)
     params = parameter_set(child)
-    gait = GaitTrajectory.normative(speed, params)
+    gait = GaitTrajectory.normative(speed, params, cycle_duration=cycle_duration)
     period = gait.period
     t = period * nd.PERCENT[:-1] / 100.0
     weight = child.mass * params.gravity
@@ -224,6 +226,7 @@ def validate_walking(
     pelvis_orientation: bool = True,
     pelvis_acceleration: bool = True,
     ground: bool = True,
+    cycle_duration: float | None = None,
 ) -> WalkingValidation:
     """Compare the child's walking moments with the data's mean (arguments: `walking_moments`)."""
     nd.check_speed(speed)
@@ -235,6 +238,7 @@ def validate_walking(
         pelvis_orientation=pelvis_orientation,
         pelvis_acceleration=pelvis_acceleration,
         ground=ground,
+        cycle_duration=cycle_duration,
     )
     data = nd.moments(speed)
     off = nd.foot_off(speed)
@@ -244,7 +248,8 @@ def validate_walking(
     for name in MOMENTS:
         phases[name] = {}
         for phase, sel in select.items():
-            floor = FLOORS[(name, phase)] if (child.name, speed) == ("boy10", "free") else None
+            nominal = (child.name, speed, cycle_duration) == ("boy10", "free", None)
+            floor = FLOORS[(name, phase)] if nominal else None
             o, d = ours[name][:-1][sel], data[name][0][:-1][sel]
             phases[name][phase] = PhaseComparison(
                 *_compare(o, d),
@@ -326,3 +331,88 @@ def summary_lines(validation: WalkingValidation) -> list[str]:
                 f"RMS {c.rms:.3f}  r {c.r:+.3f}{floor}"
             )
     return lines
+
+
+def report_section(report, figures: Path) -> dict[str, WalkingValidation]:
+    """Add the "Real walking" section to a `results.report.Report`; return its validations.
+
+    Args:
+        report: The report to extend.
+        figures: Folder for the section's figure.
+    """
+    from .._io import save_figure
+    from ..results.report import Table
+
+    runs: dict[str, WalkingValidation] = {}
+    runs["boy10 free"] = validate_walking("boy10", "free")
+    for speed in nd.SPEEDS:
+        if speed != "free":
+            runs[f"boy10 {speed}"] = validate_walking("boy10", speed)
+    for child in ("girl8", "boy12"):
+        runs[f"{child} free"] = validate_walking(child, "free")
+    runs["boy10 free, linear CoP"] = validate_walking("boy10", "free", cop_model="linear")
+    for table in ("deleva", "dempster"):
+        runs[f"boy10 free, {table} segments"] = validate_walking("boy10", "free", segments=table)
+    runs["boy10 free, paper's setting"] = validate_walking(
+        "boy10",
+        "free",
+        cycle_duration=10.0,
+        ground=False,
+        pelvis_orientation=False,
+        pelvis_acceleration=False,
+    )
+    report.heading("Real walking: the child alone against measured children")
+    report.paragraph(
+        "Inverse dynamics of the child alone (no device) along the normative gait of Schwartz, "
+        "Rozumalski & Trost (2008; 83 typically developing children, five speed classes) at the "
+        "child's own stride time T = 2/(ĉ√(g/L)), with the pelvis turning as measured, the base "
+        "accelerating with the whole body, and each foot carrying the measured ground force at "
+        "the three-rocker centre of pressure (Perry & Burnfield 2010); internal moments per kg "
+        "body mass against the data's mean, over stance (before the data's foot off) and swing. "
+        "The floors of issue 13 apply to boy10 at free speed; the other rows show what the same "
+        "model gives elsewhere. The last row is the paper's setting: the data's angles at the "
+        "paper's 10-s cycle, gravity alone, upright and still pelvis, no ground."
+    )
+    table = Table(
+        ["run", "moment", "phase", "ours peak", "data peak", "RMS", "r", "floor"], digits=3
+    )
+    for label, v in runs.items():
+        for name, ph in v.phases.items():
+            for phase, c in ph.items():
+                floor = "–"
+                if c.floor_rms is not None:
+                    floor = ("ok" if c.passes else "missed") + f" (≤ {c.floor_rms:g}"
+                    floor += f", r ≥ {c.floor_r:g})" if c.floor_r is not None else ")"
+                table.rows.append(
+                    [
+                        label,
+                        name.replace("_", " "),
+                        phase,
+                        c.ours_peak,
+                        c.data_peak,
+                        c.rms,
+                        c.r,
+                        floor,
+                    ]
+                )
+    report.table(table, "Internal sagittal moments [N·m/kg], right leg, against the data's mean")
+    cop = {k: runs[k] for k in ("boy10 free", "boy10 free, linear CoP")}
+    moved = {
+        name: max(
+            abs(
+                cop["boy10 free"].phases[name]["stance"].ours_peak
+                - cop["boy10 free, linear CoP"].phases[name]["stance"].ours_peak
+            ),
+            0.0,
+        )
+        for name in MOMENTS
+    }
+    report.paragraph(
+        "Between the two centre-of-pressure models (three rockers, constant-speed heel to toe) "
+        "the stance peaks move by "
+        + ", ".join(f"{name.replace('_', ' ')} {x:.2f}" for name, x in moved.items())
+        + " N·m/kg."
+    )
+    path = save_figure(figure(runs["boy10 free"]), figures / "real_walking_boy10_free.png")
+    report.figure(path, "boy10 at free speed: ours against the data's mean ± 1 SD")
+    return runs
