@@ -153,3 +153,29 @@ def test_normative_run_on_the_lumped_plant_tracks_the_gait():
     for side in SIDES:
         err = run.joints(side, "q") - run.joints(side, "q_desired")
         assert np.degrees(np.abs(err[late]).max()) < 0.5
+
+
+def test_sweep_takes_a_normative_gait_with_each_childs_stride(tmp_path):
+    """``prlle sweep --gait normative:free`` runs each child at its own stride time (12 strides)."""
+    out = tmp_path / "sweep"
+    status = main(
+        [
+            "sweep",
+            "--subjects",
+            "girl8",
+            "--assist",
+            "0.3",
+            "--plant",
+            "lumped",
+            "--gait",
+            "normative:free",
+            "--no-plots",
+            "--save-runs",
+            "--out",
+            str(out),
+        ]
+    )
+    assert status == 0
+    meta = json.loads((out / "runs" / "girl8-C0.3" / "metadata.json").read_text())
+    assert meta["duration"] == pytest.approx(12 * GaitTrajectory.normative("free", "girl8").period)
+    assert meta["walking"]["ground"] is True
