@@ -49,7 +49,7 @@ def test_loads_switched_off_give_todays_paper_run(plant):
 
 def test_paper_gait_gets_no_loads_by_default():
     """The paper's gait runs without walking loads unless asked (no ground columns, no metadata)."""
-    run = simulate_passive("plle-sim", duration=0.5)
+    run = simulate_passive(params_for("plle-sim"), duration=0.5)
     assert "walking" not in run.metadata and grf_column("right", "fz") not in run.series
 
 
