@@ -179,3 +179,20 @@ def test_sweep_takes_a_normative_gait_with_each_childs_stride(tmp_path):
     meta = json.loads((out / "runs" / "girl8-C0.3" / "metadata.json").read_text())
     assert meta["duration"] == pytest.approx(12 * GaitTrajectory.normative("free", "girl8").period)
     assert meta["walking"]["ground"] is True
+
+
+def test_view_plays_a_normative_gait(monkeypatch):
+    """``prlle view --gait normative:slow`` hands the viewer a passive run of three strides."""
+    import prlle_pin.app.viewer as viewer
+
+    seen = {}
+
+    def fake_serve(params, *, result=None, **kwargs):
+        seen["result"], seen["params"] = result, params
+
+    monkeypatch.setattr(viewer, "serve", fake_serve)
+    assert main(["view", "--subject", "boy10", "--gait", "normative:slow"]) == 0
+    run = seen["result"]
+    period = GaitTrajectory.normative("slow", "boy10").period
+    assert run.t[-1] == pytest.approx(3 * period, abs=0.005)
+    assert "normative" in run.metadata["gait"]
