@@ -48,9 +48,7 @@ def test_write_file_is_atomic_and_world_readable(tmp_path):
 @pytest.mark.parametrize("first_fmt", ["csv", "parquet"])
 @pytest.mark.parametrize("second_fmt", ["csv", "parquet"])
 @pytest.mark.parametrize("order", [(0, 1), (1, 0)])
-def test_second_save_into_a_folder_gives_the_second_run(
-    tmp_path, two_runs, first_fmt, second_fmt, order
-):
+def test_second_save_into_a_folder_gives_the_second_run(tmp_path, two_runs, first_fmt, second_fmt, order):
     """Saving two different runs into one folder, in either order and format, loads the second exactly."""
     first, second = (two_runs[i] for i in order)
     first.save(tmp_path / "run", fmt=first_fmt)

@@ -106,10 +106,7 @@ def test_no_import_cycles():
         n: {
             r
             for _, t in _imports(p)
-            if (r := _resolve(t, known))
-            and r != n
-            and not n.startswith(r + ".")
-            and r != "prlle_pin"
+            if (r := _resolve(t, known)) and r != n and not n.startswith(r + ".") and r != "prlle_pin"
         }
         for n, p in names.items()
         if n != "prlle_pin"

@@ -115,6 +115,7 @@ def test_world_z_is_up_and_legs_hang_down(urdfs):
     assert data.oMf[model.getFrameId("right_dh1")].translation[1] < 0  # right hip is on the right
 
 
+
 def test_unknown_kind_lists_the_kinds():
     """An unknown URDF kind is refused with the list of kinds."""
     from prlle_pin import ParameterError
