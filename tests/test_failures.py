@@ -165,9 +165,11 @@ def test_python_api_misuse_names_the_field(call, field):
 
 
 def test_the_api_accepts_gait_and_set_names():
-    """gait="paper" and LumpedLeg("boy10", …) are accepted as the command line accepts names."""
+    """gait="paper", gait="normative:free" and LumpedLeg("boy10", …) are accepted as the CLI accepts names."""
     run_ = simulate_passive("plle-sim", gait="paper", duration=0.5, dt=0.01)
     assert run_.metadata["gait"].startswith("paper")
+    walk = simulate_passive("boy10", gait="normative:free", duration=0.5, dt=0.005)
+    assert walk.metadata["gait"].startswith("normative")
     assert LumpedLeg("boy10", "left").gravity(np.zeros(5)).shape == (5,)
 
 

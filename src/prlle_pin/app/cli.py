@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import re
@@ -18,11 +19,13 @@ import numpy as np
 from .._io import replace_folder, write_file
 from .._version import __version__
 from ..errors import InertiaRepairWarning, MissingDependencyError, ParameterError, PrlleError
-from ..model.anthropometry import PRESETS, SEXES, Subject
+from ..model.anthropometry import PRESETS, SEGMENT_TABLES, SEXES, Subject
 from ..model.parameters import LINK_NAMES, PUBLISHED_SETS, ModelParameters, parameter_set
 from ..model.urdf import KINDS, build_urdf
 from ..naming import ACTUATED_JOINTS, JOINTS, SIDES
 from ..sim.active import ACTUATORS
+from ..sim.ground import COP_MODELS
+from ..sim.normative import SPEEDS as NORMATIVE_SPEEDS
 from ..sim.plant import BRACES, PLANTS
 from ..sim.result import RUN_FILES, to_json
 from .meshcat_server import DEFAULT_HOST, DEFAULT_PORT
@@ -54,6 +57,12 @@ def _add_source(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--sex", choices=SEXES, help="custom child: sex")
     group.add_argument("--height", type=float, help="custom child: height [m]")
     group.add_argument("--mass", type=float, help="custom child: body mass [kg]")
+    group.add_argument(
+        "--segments",
+        choices=SEGMENT_TABLES,
+        default=None,
+        help="a child's anthropometric table: jensen (default), deleva or dempster",
+    )
     _add_device_option(parser)
     parser.add_argument(
         "--strict",
@@ -117,6 +126,15 @@ def _source(args: argparse.Namespace, default: str | None = "plle-sim") -> Model
             raise ParameterError(
                 "model", None, "--params, --subject or --age/--sex/--height/--mass"
             )
+    segments = getattr(args, "segments", None)
+    if segments is not None:
+        if isinstance(source, str) and source in PRESETS:
+            source = Subject.preset(source)
+        if not isinstance(source, Subject):
+            raise ParameterError(
+                "segments", segments, "a child (--subject or --age/…); published sets keep theirs"
+            )
+        source = dataclasses.replace(source, segments=segments)
     _refuse_published_device(args, source)
     device = _device(args)
     with warnings.catch_warnings():
@@ -168,6 +186,8 @@ def _info_dict(params: ModelParameters) -> dict:
             "upper_leg_length_m": s.upper_leg_length,
             "lower_leg_length_m": s.lower_leg_length,
             "foot_length_m": s.foot_length,
+            "heel_to_ankle_m": s.heel_to_ankle,
+            "segments": s.segments,
         }
     if params.device is not None:
         out["device"] = {
@@ -290,15 +310,26 @@ def _cmd_query(args: argparse.Namespace) -> int:
     return 0
 
 
-def _gait(args: argparse.Namespace):
-    """The gait the options ask for."""
+def _gait(args: argparse.Namespace, params: ModelParameters | None = None):
+    """The gait the options ask for (``normative:SPEED`` uses ``params``' leg length)."""
     from ..sim.gait import GaitTrajectory
+    from ..sim.normative import parse_gait_name
 
+    butterworth = getattr(args, "butterworth", False)
+    cycle = getattr(args, "cycle", None)
     if args.gait is None:
-        kwargs = {} if args.cycle is None else {"cycle_duration": args.cycle}
-        return GaitTrajectory.paper(butterworth=args.butterworth, **kwargs)
+        kwargs = {} if cycle is None else {"cycle_duration": cycle}
+        return GaitTrajectory.paper(butterworth=butterworth, **kwargs)
+    speed = parse_gait_name(args.gait)
+    if speed is not None:
+        subject = params if params is not None else "boy10"
+        return GaitTrajectory.normative(speed, subject, cycle_duration=cycle)
     return GaitTrajectory.from_csv(
-        args.gait, units=args.gait_units, cycle_duration=args.cycle, butterworth=args.butterworth
+        args.gait,
+        units=getattr(args, "gait_units", "auto"),
+        cycle_duration=cycle,
+        butterworth=butterworth,
+        convention=getattr(args, "gait_convention", "dh"),
     )
 
 
@@ -325,11 +356,27 @@ def check_out(path: str | os.PathLike, what: str = "--out") -> Path:
     return out
 
 
-def _window(args: argparse.Namespace, duration: float, period: float) -> tuple[float, tuple]:
-    """The metrics window of a run and its warnings, checked before the run starts."""
+#: Strides simulated and strides in the metrics window for a normative gait.
+NORMATIVE_STRIDES = (12, 10)
+
+
+def _timing(args: argparse.Namespace, gait) -> tuple[float, float, tuple[str, ...]]:
+    """``--duration`` and ``--settle`` [s], defaulted and checked before the run starts.
+
+    The paper's gait (or a CSV): 30 s, metrics after the first cycle; a normative gait: twelve
+    strides, metrics over the last ten. Every window must hold a whole cycle (see
+    `metrics_window`); the third value is the warnings of a short window the user chose.
+    """
     from ..results.metrics import metrics_window
 
-    return metrics_window(duration, period, args.settle)
+    normative = str(getattr(gait, "source", "")).startswith("normative")
+    total, window = NORMATIVE_STRIDES
+    duration = args.duration
+    if duration is None:
+        duration = total * gait.period if normative else 30.0
+    default = max(gait.period, duration - window * gait.period) if normative else None
+    settle, notes = metrics_window(float(duration), gait.period, args.settle, default=default)
+    return float(duration), settle, notes
 
 
 def _warn(args: argparse.Namespace, notes: tuple[str, ...]) -> None:
@@ -350,19 +397,20 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = check_out(args.out)
     args.kept = _unchanged(out)
     params = _source(args)
-    gait = _gait(args)
-    settle, notes = _window(args, args.duration, gait.period)
+    gait = _gait(args, params)
+    duration, settle, notes = _timing(args, gait)
     disturbance = Disturbance(seed=args.seed) if args.disturbance else None
     result = simulate_passive(
         params,
         gait=gait,
         plant=args.plant,
-        duration=args.duration,
+        duration=duration,
         dt=args.dt,
         kp=args.kp,
         kd=args.kd,
         disturbance=disturbance,
         progress=sys.stderr.isatty(),
+        walking=_walking(args, params, gait),
     )
     _warn(args, notes)
     metrics = passive_metrics(result, settle, notes)
@@ -429,8 +477,9 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
     offsets = parse_misalignment(args.misalignment)
     params = _source(args)
     compliance = _brace_compliance(args, params)
-    gait = _gait(args)
-    settle, notes = _window(args, args.duration, gait.period)
+    gait = _gait(args, params)
+    duration, settle, notes = _timing(args, gait)
+    walking = _walking(args, params, gait)
     results = []
     for level in levels:
         result = simulate_active(
@@ -443,11 +492,12 @@ def _cmd_simulate_active(args: argparse.Namespace) -> int:
             time_constant=args.time_constant,
             compliance=compliance,
             misalignment=offsets,
-            duration=args.duration,
+            duration=duration,
             dt=args.dt,
             kp=args.kp,
             kd=args.kd,
             progress=sys.stderr.isatty(),
+            walking=walking,
         )
         results.append(result)
     _warn(args, notes)
@@ -497,7 +547,6 @@ def _check_fits(sources: list, device, progress: bool) -> None:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from ..results.summary import plot_summary, read_children, summary_rows, write_summary
-    from ..sim.gait import GaitTrajectory
     from ..sim.misalignment import parse_misalignment
     from ..studies.sweep import sweep_children
 
@@ -516,15 +565,25 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for source in sources:
         _refuse_published_device(args, source)
     device = _device(args)
-    settle, notes = _window(args, args.duration, GaitTrajectory.paper().period)
     _check_fits(sources, device, progress=sys.stderr.isatty() or len(sources) > 100)
     kwargs = {
         "plant": args.plant,
         "braces": args.braces,
         "actuator": args.actuator,
         "misalignment": parse_misalignment(args.misalignment),
-        "duration": args.duration,
     }
+    settles: dict[str, float] = {}
+    per_child: dict[str, dict] = {}
+    notes: tuple[str, ...] = ()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaRepairWarning)
+        for source in sources:
+            label = source if isinstance(source, str) else source.name
+            child = parameter_set(source, device=device)
+            gait = _gait(args, child)  # a normative stride is each child's own
+            duration, settles[label], notes = _timing(args, gait)
+            walking = _walking(args, child, gait)
+            per_child[label] = {"gait": gait, "duration": duration, "walking": walking}
     saved: list[str] = []
 
     def save(spec, result, _seconds):
@@ -538,13 +597,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         levels,
         kwargs,
         device=device,
+        per_child=per_child,
         workers=args.workers,
         scheduler=args.scheduler,
         progress=sys.stderr.isatty(),
         on_result=save,
     )
     _warn(args, notes)
-    rows = summary_rows(runs, settle)
+    rows = [row for label in runs for row in summary_rows({label: runs[label]}, settles[label])]
     write_summary(rows, out / "summary.csv")
     if not args.no_plots:
         plot_summary(rows, out / "summary.png")
@@ -642,6 +702,42 @@ def _cmd_device(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_validate_walking(args: argparse.Namespace) -> int:
+    """Run ``prlle validate walking``: the child alone against the normative moments."""
+    from ..results.plots import save_figure
+    from ..studies.validate import figure, summary_lines, validate_walking, write_moments_csv
+
+    validation = validate_walking(
+        args.subject,
+        args.speed,
+        segments=args.segments,
+        cop_model=args.cop_model,
+        pelvis_orientation=not args.no_pelvis_orientation,
+        pelvis_acceleration=not args.no_pelvis_acceleration,
+        ground=not args.no_ground,
+    )
+    if args.out:
+        out = Path(args.out)
+        names = {"moments.csv", "moments.png", "validation.json"}
+        with replace_folder(out, owned=lambda e: e.name in names) as tmp:
+            write_moments_csv(validation, tmp / "moments.csv")
+            write_file(tmp / "validation.json", to_json(validation.to_json()))
+            save_figure(figure(validation), tmp / "moments.png")
+    if args.json:
+        print(to_json(validation.to_json()))
+    else:
+        print(
+            f"{validation.subject} at {validation.speed} speed: "
+            f"stride {validation.stride_time:.3f} s, "
+            f"foot off {100 * validation.foot_off:.0f} %, {validation.segments} segments, "
+            f"{validation.cop_model} CoP"
+        )
+        print("\n".join(summary_lines(validation)))
+        if args.out:
+            print(f"wrote {args.out}")
+    return 0
+
+
 _SOURCE_OPTIONS = ("params", "subject", "age", "sex", "height", "mass", "device")
 
 
@@ -657,6 +753,13 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--host", default=DEFAULT_HOST, help=f"address to listen on (default {DEFAULT_HOST})"
     )
+    parser.add_argument(
+        "--gait",
+        default=None,
+        help="without --result: play the passive scenario (lumped plant) of this gait, a CSV or "
+        "normative:SPEED, for three cycles",
+    )
+    parser.add_argument("--gait-convention", choices=("dh", "clinical"), default="dh")
     parser.add_argument("--open", action="store_true", help="open the page in a web browser")
     parser.add_argument(
         "--speed", type=float, default=1.0, help="playback speed, 1 = real time (default 1)"
@@ -687,6 +790,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
         explicit = any(getattr(args, k, None) is not None for k in _SOURCE_OPTIONS)
         if not explicit:
             params = params_from_result(result.metadata, getattr(args, "strict", False)) or params
+    elif getattr(args, "gait", None):
+        from ..sim.passive import simulate_passive
+
+        gait = _gait(args, params)
+        result = simulate_passive(params, gait=gait, duration=3.0 * gait.period, dt=0.005)
+        label = gait.description
     try:
         serve(
             params,
@@ -703,17 +812,69 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+_DURATION_HELP = "simulated time [s] (default 30; a normative gait: twelve strides)"
+_SETTLE_HELP = "metrics use t ≥ settle [s] (default 10; a normative gait: the last ten strides)"
+
+
+def _add_gait_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--gait",
+        default=None,
+        help="a CSV of joint angles over one cycle, or normative:SPEED (very_slow, slow, free, "
+        "fast, very_fast: Schwartz et al. 2008 at the child's stride time); default the paper's",
+    )
+
+
+def _walking(args: argparse.Namespace, params: ModelParameters, gait):
+    """The walking loads the options ask for ("auto" unless a part is switched off)."""
+    from ..sim.walking_loads import WalkingLoads
+
+    off = {
+        k: getattr(args, f"no_{k}", False)
+        for k in ("ground", "pelvis_orientation", "pelvis_acceleration")
+    }
+    cop = getattr(args, "cop_model", "rockers")
+    if getattr(gait, "normative_speed", None) is None:
+        return None
+    if not any(off.values()) and cop == "rockers":
+        return "auto"
+    return WalkingLoads(params, gait, cop_model=cop, **{k: not v for k, v in off.items()})
+
+
+def _add_walking_options(p: argparse.ArgumentParser) -> None:
+    """Switches of a normative gait's walking loads (ground force, pelvis motion)."""
+    p.add_argument("--no-ground", action="store_true", help="normative gait: no ground force")
+    p.add_argument(
+        "--no-pelvis-orientation", action="store_true", help="normative gait: upright pelvis"
+    )
+    p.add_argument(
+        "--no-pelvis-acceleration", action="store_true", help="normative gait: still pelvis"
+    )
+    p.add_argument(
+        "--cop-model",
+        choices=("rockers", "linear"),
+        default="rockers",
+        help="centre-of-pressure model of the ground force (default rockers)",
+    )
+
+
 def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_help: str) -> None:
     """The options every ``simulate`` scenario shares: gait, time, gains and output."""
-    p.add_argument(
-        "--gait", default=None, help="a CSV of joint angles over one cycle (default: the paper's)"
-    )
+    _add_gait_option(p)
     p.add_argument("--gait-units", choices=("auto", "deg", "rad"), default="auto")
+    p.add_argument(
+        "--gait-convention",
+        choices=("dh", "clinical"),
+        default="dh",
+        help="angles of a gait CSV: dh (the device's D–H θ, default) or clinical (flexion, "
+        "adduction, internal rotation, dorsiflexion positive)",
+    )
     p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
     p.add_argument(
         "--butterworth", action="store_true", help="the paper's zero-lag 1.5 Hz low-pass"
     )
-    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
+    _add_walking_options(p)
     p.add_argument("--dt", type=float, default=dt_default, help=dt_help)
     p.add_argument("--kp", type=float, default=25.0, help="proportional gain [1/s²]")
     p.add_argument("--kd", type=float, default=None, help="derivative gain [1/s] (default 2√kp)")
@@ -845,7 +1006,7 @@ def build_parser() -> argparse.ArgumentParser:
             help=f"compliant braces [{unit}]; overrides the device's (the paper's: {default:g})",
         )
     _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
-    p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
+    p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
     p.set_defaults(func=_cmd_simulate_active)
 
     p = sub.add_parser(
@@ -867,8 +1028,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
     _add_device_option(p)
-    p.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
-    p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
+    _add_gait_option(p)
+    p.add_argument("--gait-units", choices=("auto", "deg", "rad"), default="auto")
+    p.add_argument("--gait-convention", choices=("dh", "clinical"), default="dh")
+    p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
+    p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
+    p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
+    _add_walking_options(p)
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
     p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")
@@ -909,6 +1075,22 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_cmd_device, params=None, strict=False)
     p.set_defaults(func=_cmd_device)
+
+    p = sub.add_parser("validate", help="check the model against measured children")
+    checks = p.add_subparsers(dest="check", required=True, parser_class=_Parser)
+    p = checks.add_parser(
+        "walking", help="the child alone along the normative gait vs Schwartz et al. 2008"
+    )
+    p.add_argument("--subject", choices=tuple(PRESETS), default="boy10")
+    p.add_argument("--speed", choices=NORMATIVE_SPEEDS, default="free")
+    p.add_argument("--segments", choices=SEGMENT_TABLES, default=None, help="default jensen")
+    p.add_argument("--cop-model", choices=COP_MODELS, default="rockers")
+    p.add_argument("--no-pelvis-orientation", action="store_true")
+    p.add_argument("--no-pelvis-acceleration", action="store_true")
+    p.add_argument("--no-ground", action="store_true")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", default=None, help="write moments.csv, moments.png, validation.json")
+    p.set_defaults(func=_cmd_validate_walking)
 
     p = sub.add_parser("view", help="show the model and play a saved run in the browser")
     _add_source(p)

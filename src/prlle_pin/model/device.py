@@ -218,7 +218,10 @@ class Device:
         return replace(self, lengths=adjusted(self), left=left)
 
     def link_inertias(
-        self, hip_links: tuple[LinkInertia, LinkInertia], side: str = "right"
+        self,
+        hip_links: tuple[LinkInertia, LinkInertia],
+        side: str = "right",
+        heel: float = 0.0,
     ) -> list[LinkInertia]:
         """One leg's own mass properties per link, in D–H frame i [kg, m, kg·m²].
 
@@ -227,6 +230,13 @@ class Device:
         (`LinkShape`; Table 3's: a solid cylinder along the link for thigh and shank, a plate
         for the foot, each with its centre of mass at the link's midpoint on the joint line).
         The left leg mirrors the right one's off-axis descriptions unless given on its own.
+        The foot plate (a cylinder or box shape) reaches from ``heel`` behind the ankle to the
+        toe end a₅ ahead of it, its centre of mass at its shape's place along that length.
+
+        Args:
+            hip_links: The hip housings' links 1–2.
+            side: The leg.
+            heel: How far the foot plate extends behind the ankle axis [m] (the child's heel).
         """
         leg = self.leg(side)
         mirror = side == "left" and self.left is None
@@ -237,7 +247,8 @@ class Device:
                     raise ParameterError("shape", shape.kind, "plle-sim only for links 1-2")
                 links.append(hip_links[i])
                 continue
-            link = shape.link(m, a)
+            length = a + float(heel) if i == 4 and shape.kind != "tensor" else a
+            link = shape.link(m, length)
             links.append(link.reflected_y() if mirror and shape.off_axis else link)
         return links
 

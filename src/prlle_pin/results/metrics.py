@@ -132,15 +132,16 @@ def window(result: SimulationResult, start: float = 0.0) -> np.ndarray:
 
 
 def metrics_window(
-    duration: float, period: float, settle: float | None = None
+    duration: float, period: float, settle: float | None = None, *, default: float | None = None
 ) -> tuple[float, tuple[str, ...]]:
     """The start of the metrics window [s] of a run, checked to hold a whole gait cycle.
 
     Args:
         duration: The run's duration [s].
         period: The gait cycle [s].
-        settle: Where the window starts [s]; None: after the first cycle (the start-up from
-            q = 0 is not walking).
+        settle: Where the window starts [s], as the user chose it; None: ``default``.
+        default: The default start [s]; None: after the first cycle (the start-up from q = 0
+            is not walking).
 
     Returns:
         ``settle`` and the warnings to record: a window the user chose that holds less than
@@ -151,13 +152,13 @@ def metrics_window(
             shortest duration that works), or a chosen one is empty.
     """
     if settle is None:
-        settle = float(period)
+        settle = float(period) if default is None else float(default)
         if duration - settle < period * (1.0 - 1e-9):
             raise ParameterError(
                 "duration",
                 duration,
-                f"≥ {settle + period:g} s: the metrics window starts after the first gait "
-                f"cycle (t ≥ {settle:g} s) and must hold one whole cycle ({period:g} s); or "
+                f"≥ {settle + period:.4g} s: the metrics window starts at t = {settle:.4g} s "
+                f"(after the start-up) and must hold one whole gait cycle ({period:.4g} s); or "
                 "choose --settle",
             )
         return settle, ()

@@ -13,7 +13,7 @@ from __future__ import annotations
 import signal
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
@@ -176,6 +176,7 @@ def sweep_children(
     levels: Sequence[float],
     kwargs: dict,
     device: Device | None = None,
+    per_child: Mapping[str, dict] | None = None,
     **run_options,
 ) -> dict[str, list[SimulationResult]]:
     """Active runs of every child at every assist level: child name → runs in level order.
@@ -185,6 +186,8 @@ def sweep_children(
         levels: Assist fractions C.
         kwargs: Keyword arguments of `simulate_active` for every run.
         device: The exoskeleton of every child (None: the paper's).
+        per_child: Child name → keyword arguments of that child's runs only (e.g. a gait
+            whose stride is the child's own), over ``kwargs``.
         run_options: Passed to `run_specs` (workers, scheduler, progress, on_result).
     """
     from ..results.metrics import level_key
@@ -193,7 +196,13 @@ def sweep_children(
     if len(set(labels)) != len(labels):
         raise ParameterError("children", labels, "unique names")
     specs = [
-        RunSpec(f"{label}-C{level_key(c)}", "active", source, {"assist": c, **kwargs}, device)
+        RunSpec(
+            f"{label}-C{level_key(c)}",
+            "active",
+            source,
+            {"assist": c, **kwargs, **(per_child or {}).get(label, {})},
+            device,
+        )
         for label, source in zip(labels, sources, strict=True)
         for c in levels
     ]
