@@ -142,8 +142,11 @@ def test_exact_mdot_minus_two_c_is_skew(case: tuple[str, str], q, v) -> None:
     """With DHChain's exact Ṁ = Σ ∂M/∂qᵢ q̇ᵢ, Ṁ − 2C is skew-symmetric to 1e-13 relative."""
     chain = chain_of(*case)
     mdot = np.einsum("ijk,i->jk", chain.mass_matrix_derivatives(q), v)
-    n = mdot - 2.0 * chain.coriolis_matrix(q, v)
-    assert np.max(np.abs(n + n.T)) <= 1e-13 * max(np.max(np.abs(mdot)), 1e-12)
+    coriolis = chain.coriolis_matrix(q, v)
+    n = mdot - 2.0 * coriolis
+    # relative to the terms that cancel: Ṁ may vanish (q = 0, v along z₀) while C does not
+    scale = max(np.max(np.abs(mdot)), np.max(np.abs(coriolis)), 1e-12)
+    assert np.max(np.abs(n + n.T)) <= 1e-13 * scale
 
 
 @pytest.mark.parametrize("kind", KINDS)
