@@ -40,6 +40,7 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
+from .fastpath import brace_wrenches_at, use_shortcut
 from .gait import as_gait
 from .integrate import rk4
 from .plant import BRACES, LumpedPlant, make_plant
@@ -100,6 +101,7 @@ def simulate_active(
     child_kd: float | np.ndarray | None = None,
     transverse_stiffness: float = 100.0,
     transverse_damping: float = 0.5,
+    solver: str = "auto",
     progress: bool = False,
 ) -> SimulationResult:
     """Run the active-user scenario at assist fraction ``assist``.
@@ -128,6 +130,10 @@ def simulate_active(
         transverse_stiffness: Spring holding the device's passive hip transverse joint at 0
             [N·m/rad].
         transverse_damping: Its damper [N·m·s/rad].
+        solver: ``"auto"`` (rigid braces with aligned axes integrate the lumped legs and
+            compute the brace wrenches at the logged samples afterwards, see `fastpath`; the
+            same numbers to round-off), ``"full"`` (always the constrained coupled plant) or
+            ``"fast"`` (the shortcut, refused where it does not hold).
         progress: Show a progress bar.
 
     Returns:
@@ -189,7 +195,8 @@ def simulate_active(
         rate = bank.fastest_rate()
         dt = _step(dt, requested, 2.5 / rate, f"the actuator loop (fastest rate {rate:.3g}/s)")
 
-    if plant == "coupled":
+    shortcut = use_shortcut(solver, plant, braces, offsets)
+    if plant == "coupled" and not shortcut:
         target = make_plant(params, plant, braces, compliance, offsets)
         if braces == "compliant":
             dt = _step(dt, requested, target.max_stable_dt(), "these brace stiffnesses")
@@ -240,18 +247,26 @@ def simulate_active(
         if coupled is not None:
             log.q_child[k], log.v_child[k] = q[cx], v[cx]
             log.wrenches[k] = coupled.brace_wrenches()
+        elif shortcut:
+            log.q_child[k], log.v_child[k] = q[cx], v[cx]
 
     q0 = np.zeros(model.nv)
     s0 = None if bank is None else np.zeros(bank.state_size)
-    label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if coupled is not None else "")
+    label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if plant == "coupled" else "")
     rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, progress=progress, desc=label)
+    if shortcut:
+        rotor = act_model.reflected_inertia if act_model.rotor_inertia else 0.0
+        armature = {int(c): rotor for c in ex[motor]} if rotor else None
+        log.wrenches[:] = brace_wrenches_at(params, idx, log, armature)
+    braced = coupled is not None or shortcut
     metadata = {
         "scenario": "active",
         "assist": assist,
         "parameter_set": params.name,
         "subject": asdict(params.subject) if params.subject else None,
         "plant": plant,
-        "braces": braces if coupled is not None else None,
+        "braces": braces if plant == "coupled" else None,
+        "solver": "lumped legs + brace wrenches at the logged samples" if shortcut else "plant",
         "compliance": asdict(coupled.compliance) if hasattr(coupled, "compliance") else None,
         "misalignment_m": offsets,
         "actuator": actuator,
@@ -270,4 +285,4 @@ def simulate_active(
         "package_version": __version__,
         "notes": list(params.notes),
     }
-    return assemble_result(sim, log, (qd, vd, ad), metadata, coupled is not None)
+    return assemble_result(sim, log, (qd, vd, ad), metadata, braced)

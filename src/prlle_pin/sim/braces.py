@@ -13,7 +13,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.parameters import ModelParameters
-from ..model.urdf import BRACE_FRAMES, build_urdf, load_pinocchio, tree_prefix
+from ..model.pinbuild import pinocchio_model
+from ..model.urdf import BRACE_FRAMES, tree_prefix
 from ..naming import BRACE_NAMES, JOINTS, SIDES
 
 
@@ -24,7 +25,7 @@ def coupled_model(params: ModelParameters) -> tuple[pin.Model, np.ndarray, np.nd
         The model, then the v-indices of the exoskeleton's and the child's joints, each in
         SIDES × JOINTS order.
     """
-    m = load_pinocchio(build_urdf(params, "coupled"))
+    m = pinocchio_model(params, "coupled")
     m.gravity.linear = np.array([0.0, 0.0, -params.gravity])
     exo = np.array(
         [m.idx_vs[m.getJointId(tree_prefix(s, "exo") + j)] for s in SIDES for j in JOINTS]

@@ -27,6 +27,7 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
+from .fastpath import brace_wrenches_at, use_shortcut
 from .gait import as_gait
 from .integrate import rk4
 from .plant import LumpedPlant, make_plant
@@ -87,6 +88,7 @@ def simulate_passive(
     kp: float | np.ndarray = 25.0,
     kd: float | np.ndarray | None = None,
     disturbance: Disturbance | None = None,
+    solver: str = "auto",
     progress: bool = False,
 ) -> SimulationResult:
     """The passive-user scenario: the exoskeleton supplies every torque, the child none.
@@ -103,6 +105,9 @@ def simulate_passive(
         kp: Proportional gain(s) of the computed torque controller [1/s²].
         kd: Derivative gain(s) [1/s]; default 2√kp.
         disturbance: Optional torque disturbance (see `Disturbance`).
+        solver: ``"auto"`` (the coupled plant's run integrates the lumped legs and computes
+            the brace wrenches at the logged samples afterwards, see `fastpath`: the same
+            numbers to round-off), ``"full"`` (the constrained coupled plant) or ``"fast"``.
         progress: Show a progress bar.
 
     Returns:
@@ -134,7 +139,8 @@ def simulate_passive(
         dist[:, idx[5 * side_index : 5 * side_index + 5]] = disturbance.torque(grid)
 
     log = RunLog(n, nv)
-    target = sim if plant == "lumped" else make_plant(params, plant, "rigid")
+    shortcut = use_shortcut(solver, plant, "rigid", None)
+    target = sim if plant == "lumped" or shortcut else make_plant(params, plant, "rigid")
     # exoskeleton joint j of the lumped model order lives at ex[j] of the plant's model
     ex, cx = joint_maps(idx, target)
     tau_full = np.zeros(target.model.nv)
@@ -149,16 +155,21 @@ def simulate_passive(
         if target.coupled:
             log.q_child[k], log.v_child[k] = x[cx], xv[cx]
             log.wrenches[k] = target.brace_wrenches()
+        elif shortcut:
+            log.q_child[k], log.v_child[k] = x[cx], xv[cx]
 
     q0 = np.zeros(target.model.nv)
     diverged = divergence_handler(target.index, target.child_index)
     rk4(f, q0, q0.copy(), None, n, dt, record, diverged, progress=progress, desc=f"passive/{plant}")
     log.tau_ref[:] = log.tau_exo
+    if shortcut:
+        log.wrenches[:] = brace_wrenches_at(params, idx, log)
     metadata = {
         "scenario": "passive",
         "parameter_set": params.name,
         "subject": asdict(params.subject) if params.subject else None,
         "plant": plant,
+        "solver": "lumped legs + brace wrenches at the logged samples" if shortcut else "plant",
         "kp": ctc.kp.tolist(),
         "kd": ctc.kd.tolist(),
         "dt": dt,
@@ -170,4 +181,4 @@ def simulate_passive(
         "package_version": __version__,
         "notes": list(params.notes),
     }
-    return assemble_result(sim, log, (qd, vd, ad), metadata, target.coupled)
+    return assemble_result(sim, log, (qd, vd, ad), metadata, target.coupled or shortcut)

@@ -13,7 +13,8 @@ import pinocchio as pin
 
 from ..errors import ParameterError
 from ..model.parameters import ModelParameters
-from ..model.urdf import build_urdf, load_pinocchio, tree_prefix
+from ..model.pinbuild import pinocchio_model
+from ..model.urdf import tree_prefix
 from ..naming import BRACE_NAMES, JOINTS, SIDES
 
 #: The plants a scenario can run on.
@@ -59,7 +60,7 @@ class LumpedPlant:
 
     def __init__(self, params: ModelParameters) -> None:
         self.params = params
-        self.model = load_pinocchio(build_urdf(params, "lumped"))
+        self.model = pinocchio_model(params, "lumped")
         self.model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
         self.data = self.model.createData()
         self.index = np.array(

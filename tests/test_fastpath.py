@@ -1,0 +1,169 @@
+"""The rigid-brace shortcut (lumped legs + brace wrenches afterwards) against the full solver."""
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from prlle_pin.errors import InertiaRepairWarning, ParameterError
+from prlle_pin.model.parameters import parameter_set
+from prlle_pin.model.pinbuild import pinocchio_model
+from prlle_pin.model.urdf import KINDS, build_urdf, load_pinocchio
+from prlle_pin.naming import BRACE_NAMES, SIDES
+from prlle_pin.sim.active import simulate_active
+from prlle_pin.sim.passive import simulate_passive
+
+SETS = ("paper", "plle-sim", "girl8", "boy10", "boy12")
+
+
+def _params(name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaRepairWarning)
+        return parameter_set(name)
+
+
+@pytest.mark.parametrize("name", SETS)
+@pytest.mark.parametrize("kind", KINDS)
+def test_direct_model_equals_the_urdf_model(name, kind):
+    """The model built from the parameters has the URDF's joints, frames, inertias and dynamics."""
+    params = _params(name)
+    a = load_pinocchio(build_urdf(params, kind))
+    b = pinocchio_model(params, kind)
+    assert list(a.names) == list(b.names)
+    assert [f.name for f in a.frames] == [f.name for f in b.frames]
+    assert [f.parentJoint for f in a.frames] == [f.parentJoint for f in b.frames]
+    for i in range(a.njoints):
+        assert np.allclose(
+            a.jointPlacements[i].homogeneous, b.jointPlacements[i].homogeneous, rtol=0, atol=1e-15
+        )
+        assert np.allclose(a.inertias[i].matrix(), b.inertias[i].matrix(), rtol=0, atol=1e-15)
+    for fa, fb in zip(a.frames, b.frames, strict=True):
+        assert np.allclose(fa.placement.homogeneous, fb.placement.homogeneous, rtol=0, atol=1e-15)
+    rng = np.random.default_rng(0)
+    q, v, tau = (rng.uniform(-1, 1, a.nv) for _ in range(3))
+    da, db = a.createData(), b.createData()
+    assert np.allclose(pin.crba(a, da, q), pin.crba(b, db, q), rtol=0, atol=1e-13)
+    assert np.allclose(pin.aba(a, da, q, v, tau), pin.aba(b, db, q, v, tau), rtol=1e-12, atol=1e-12)
+
+
+def test_direct_model_copies_are_independent():
+    """Changing one returned model (armature) leaves the next one untouched."""
+    params = _params("boy10")
+    first = pinocchio_model(params, "lumped")
+    first.armature[:] = 1.0
+    assert not pinocchio_model(params, "lumped").armature.any()
+
+
+def _wrenches(result):
+    """Array (rows, 36): each row's six brace wrenches in the solver's constraint order."""
+    return np.stack(
+        [result.brace(side, brace)[:, :6] for side in SIDES for brace in BRACE_NAMES], axis=1
+    ).reshape(len(result.t), 36)
+
+
+def _compare(params, full, fast):
+    """Motion difference [rad]; generalised brace forces Jᵀw and wrench differences relative to each series' peak."""
+    from prlle_pin.sim.braces import CoupledPlant
+    from prlle_pin.sim.engine import joint_maps
+
+    motion = 0.0
+    for side in SIDES:
+        for quantity in ("q", "q_child"):
+            motion = max(
+                motion,
+                float(np.max(np.abs(full.joints(side, quantity) - fast.joints(side, quantity)))),
+            )
+    wf, ws = _wrenches(full), _wrenches(fast)
+    assert wf.shape == ws.shape and np.isfinite(wf).all() and np.isfinite(ws).all()
+    split = float(np.max(np.abs(wf - ws).max(axis=0) / np.maximum(np.abs(wf).max(axis=0), 1e-300)))
+    # the generalised forces the braces exert, Jᵀ w, at every 25th row
+    plant = CoupledPlant(params)
+    from prlle_pin.sim.plant import LumpedPlant
+
+    ex, cx = joint_maps(LumpedPlant(params).index, plant)
+    lumped = LumpedPlant(params).index
+    gf, gs = [], []
+    for k in range(0, len(full.t), 25):
+        q = np.zeros(plant.model.nv)
+        for s, side in enumerate(SIDES):
+            cols = lumped[5 * s : 5 * s + 5]
+            q[ex[cols]] = full.joints(side, "q")[k]
+            q[cx[cols]] = full.joints(side, "q_child")[k]
+        plant.acceleration(q, np.zeros_like(q), np.zeros_like(q))
+        jac = pin.getConstraintsJacobian(
+            plant.model, plant.data, plant.constraints, plant.constraint_data
+        )
+        gf.append(jac.T @ wf[k])
+        gs.append(jac.T @ ws[k])
+    gf, gs = np.array(gf), np.array(gs)
+    generalised = float(
+        np.max(np.abs(gf - gs).max(axis=0) / np.maximum(np.abs(gf).max(axis=0), 1e-9))
+    )
+    return motion, generalised, split
+
+
+@pytest.mark.parametrize("name", SETS)
+def test_active_shortcut_matches_the_full_solver(name):
+    """On every set the shortcut's motion is the full solver's to 1e-9 rad, the braces' generalised forces to 1e-6 of peak and their split within the solver's round-off sensitivity."""
+    params = _params(name)
+    full = simulate_active(params, 0.3, solver="full", duration=6.0)
+    fast = simulate_active(params, 0.3, duration=6.0)
+    assert full.metadata["solver"] == "plant" and fast.metadata["solver"] != "plant"
+    motion, generalised, split = _compare(params, full, fast)
+    assert motion < 1e-9
+    assert generalised < 1e-6
+    # the individual split among the redundant welds (rank 10 of 36 rows) is round-off the
+    # solver amplifies: a 1e-15 rad change of the state moves it by ~0.3 % of its peak (see
+    # test_full_solver_split_is_round_off_sensitive), so only that agreement can be asked for
+    assert split < 0.05
+    for side in SIDES:
+        for quantity in ("tau_exo", "tau_child"):
+            a, b = full.joints(side, quantity), fast.joints(side, quantity)
+            assert np.max(np.abs(a - b)) <= 1e-9 * max(1.0, float(np.max(np.abs(a))))
+
+
+@pytest.mark.parametrize("name", ("paper", "boy12"))
+def test_passive_shortcut_matches_the_full_solver(name):
+    """The passive coupled run by the shortcut equals the full solver's (motion 1e-9 rad, generalised brace forces 1e-6 of peak)."""
+    params = _params(name)
+    full = simulate_passive(params, plant="coupled", solver="full", duration=4.0)
+    fast = simulate_passive(params, plant="coupled", duration=4.0)
+    motion, generalised, split = _compare(params, full, fast)
+    assert motion < 1e-9 and generalised < 1e-6 and split < 0.05
+
+
+def test_shortcut_falls_back_where_it_does_not_hold():
+    """Compliant braces and misaligned axes run the full solver; forcing the shortcut there is refused."""
+    run = simulate_active("boy10", 0.3, braces="compliant", misalignment="knee=0.01", duration=2.0)
+    assert run.metadata["solver"] == "plant"
+    with pytest.raises(ParameterError) as info:
+        simulate_active("boy10", 0.3, braces="compliant", solver="fast", duration=2.0)
+    assert info.value.field == "solver"
+    with pytest.raises(ParameterError):
+        simulate_active("boy10", 0.3, solver="quick", duration=2.0)
+
+
+def test_full_solver_split_is_round_off_sensitive():
+    """A 1e-15 rad change of the child's angles moves the full solver's brace split far more than 1e-6 of its peak, while Jᵀw stays put."""
+    from prlle_pin.sim.braces import CoupledPlant
+
+    plant = CoupledPlant(_params("paper"))
+    rng = np.random.default_rng(1)
+    q = np.zeros(plant.model.nv)
+    q[plant.index] = q[plant.child_index] = rng.uniform(-0.5, 0.5, 10)
+    v = np.zeros_like(q)
+    v[plant.index] = v[plant.child_index] = rng.uniform(-0.5, 0.5, 10)
+    tau = rng.uniform(-5.0, 5.0, plant.model.nv)
+    plant.acceleration(q, v, tau)
+    w1 = plant.brace_wrenches().reshape(36).copy()
+    jac = pin.getConstraintsJacobian(
+        plant.model, plant.data, plant.constraints, plant.constraint_data
+    )
+    assert np.linalg.matrix_rank(jac) < 36
+    q2 = q.copy()
+    q2[plant.child_index] += 1e-15 * rng.standard_normal(10)
+    plant.acceleration(q2, v, tau)
+    w2 = plant.brace_wrenches().reshape(36)
+    assert np.max(np.abs(w1 - w2)) > 1e-4 * np.max(np.abs(w1))
+    assert np.max(np.abs(jac.T @ (w1 - w2))) < 1e-9 * np.max(np.abs(jac.T @ w1))
