@@ -434,60 +434,124 @@ def _check_fits(sources: list, progress: bool) -> None:
             parameter_set(source)
 
 
+def _device_record(path: str | None) -> dict | None:
+    """The ``--device`` file's path and SHA-256, recorded in the sweep's specification."""
+    import hashlib
+
+    if path is None:
+        return None
+    file = Path(path)
+    if not file.is_file():
+        raise ParameterError("device", path, "a device file that exists")
+    return {"path": str(file.resolve()), "sha256": hashlib.sha256(file.read_bytes()).hexdigest()}
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from ..results.summary import plot_summary, read_children, summary_rows, write_summary
+    from dataclasses import asdict
+
+    from ..model.population import draw_population, fit_population, parse_population
+    from ..results.summary import read_children
+    from ..sim.fastpath import check_solver
     from ..sim.gait import GaitTrajectory
     from ..sim.misalignment import parse_misalignment
-    from ..studies.sweep import sweep_children
+    from ..studies.population_sweep import make_gait, population_sweep, sweep_spec
 
     out = check_out(args.out)
     args.kept = _unchanged(out)
     levels = _assist_levels(args.assist)
-    sources: list = [s.strip() for s in args.subjects.split(",") if s.strip()]
+    make_gait(args.gait)
+    check_solver(args.solver)
+    device = _device_record(args.device)
+    subjects = args.subjects
+    if subjects is None and not args.children and not args.population:
+        subjects = "girl8,boy10,boy12"
+    names = [s.strip() for s in (subjects or "").split(",") if s.strip()]
     valid = (*PUBLISHED_SETS, *PRESETS)
-    for name in sources:
+    for name in names:
         if name not in valid:
             raise ParameterError("subjects", name, f"names from {', '.join(valid)}")
-    if args.children:
-        sources += read_children(args.children)
+    sources: list = list(names)
+    listed = read_children(args.children) if args.children else []
+    sources += listed
+    population = parse_population(args.population) if args.population else None
+    unfit = []
+    if population is not None:
+        fits, unfit = fit_population(draw_population(population))
+        sources += fits
     if not sources:
         raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
     settle, notes = _window(args, args.duration, GaitTrajectory.paper().period)
-    _check_fits(sources, progress=sys.stderr.isatty() or len(sources) > 100)
+    _check_fits(names + listed, progress=sys.stderr.isatty() or len(listed) > 100)
+    misalignment = parse_misalignment(args.misalignment)
     kwargs = {
         "plant": args.plant,
         "braces": args.braces,
         "actuator": args.actuator,
-        "misalignment": parse_misalignment(args.misalignment),
+        "misalignment": misalignment,
         "duration": args.duration,
+        "solver": args.solver,
     }
-    saved: list[str] = []
+    if device is not None:
+        print(
+            "prlle sweep: note: --device is recorded in sweep.json; device files take effect "
+            "when they land (issue 14), until then the paper's device is simulated",
+            file=sys.stderr,
+        )
+    spec = sweep_spec(
+        subjects=names,
+        children=[asdict(c) for c in listed],
+        population=population.text() if population else None,
+        gait=args.gait,
+        device=device,
+        assist=levels,
+        plant=args.plant,
+        braces=args.braces,
+        actuator=args.actuator,
+        misalignment=misalignment,
+        duration=args.duration,
+        settle=settle,
+        solver=args.solver,
+    )
+    children = [(s if isinstance(s, str) else s.name, s) for s in sources]
+    runs_csv = out / "runs.csv"
 
-    def save(spec, result, _seconds):
-        if args.save_runs:
-            result.save(out / "runs" / spec.name)
-            saved.append(spec.name)
-            args.kept = f"{len(saved)} finished runs kept under {out / 'runs'}; no summary written"
+    def kept(done: int, total: int) -> None:
+        args.kept = (
+            f"{done} of {total} runs done in {runs_csv}; the same command continues the sweep"
+        )
 
-    runs = sweep_children(
-        sources,
+    rows = population_sweep(
+        children,
         levels,
         kwargs,
+        settle,
+        out,
+        spec,
+        gait=args.gait,
+        unfit=unfit,
         workers=args.workers,
         scheduler=args.scheduler,
         progress=sys.stderr.isatty(),
-        on_result=save,
+        plots=not args.no_plots,
+        on_progress=kept,
+        save_runs=out / "runs" if args.save_runs else None,
     )
-    rows = summary_rows(runs, settle)
-    write_summary(rows, out / "summary.csv")
-    if not args.no_plots:
-        plot_summary(rows, out / "summary.png")
-    for row in rows:
+    for level in levels:
+        mine = [r for r in rows if r["assist"] == level]
+        power = np.array([r["right.knee.peak_mechanical_power_w"] for r in mine])
+        torque = np.array([r["right.knee.peak_torque_nm"] for r in mine])
         print(
-            f"{row['child']:>12} C={row['assist']:<4g} knee power {row['peak_power_w.knee']:6.2f} W"
-            f"  child knee torque -{row['child_torque_max_reduction_pct.knee']:5.1f} %"
+            f"C={level:<4g} {len(mine)} runs  right knee peak power P50 "
+            f"{np.percentile(power, 50):6.2f} W, P95 {np.percentile(power, 95):6.2f} W; "
+            f"peak torque P50 {np.percentile(torque, 50):6.2f} N·m, "
+            f"P95 {np.percentile(torque, 95):6.2f} N·m"
         )
-    print(f"wrote {out / 'summary.csv'} ({len(rows)} rows)")
+    if population is not None:
+        print(
+            f"{len(unfit)} of {population.n} drawn children the device cannot fit "
+            "(listed in summary.csv)"
+        )
+    print(f"wrote {runs_csv} ({len(rows)} rows) and {out / 'summary.csv'}")
     return 0
 
 
@@ -716,8 +780,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--subjects",
-        default="girl8,boy10,boy12",
-        help="sets or presets (default girl8,boy10,boy12)",
+        default=None,
+        help="sets or presets (default girl8,boy10,boy12 without --children or --population)",
+    )
+    p.add_argument(
+        "--population",
+        default=None,
+        help='children drawn from the CDC 2000 charts, e.g. "age=8-12,n=1000,sex=both,seed=1"',
+    )
+    p.add_argument("--gait", default="paper", help="the gait every run walks (default paper)")
+    p.add_argument(
+        "--device", default=None, help="a device file (recorded; applied once device files land)"
+    )
+    p.add_argument(
+        "--solver",
+        default="auto",
+        choices=("auto", "full", "fast"),
+        help="auto: rigid aligned braces by the lumped shortcut; full: the constrained plant",
     )
     p.add_argument("--children", help="a CSV of children: name,age,sex,height [m],mass [kg]")
     p.add_argument("--assist", default="0,0.3,0.6", help="assist fractions (default 0,0.3,0.6)")
@@ -735,7 +814,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
     p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")
     p.add_argument("--no-plots", action="store_true")
-    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--out", required=True, help="output directory (a rerun continues a sweep)")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser(

@@ -80,10 +80,12 @@ def brace_wrenches_at(
     q = np.zeros(plant.model.nv)
     v = np.zeros(plant.model.nv)
     tau = np.zeros(plant.model.nv)
+    flat = out.reshape(rows, 36)
     for k in range(rows):
         q[ex], q[cx] = log.q[k], log.q_child[k]
         v[ex], v[cx] = log.v[k], log.v_child[k]
         tau[ex], tau[cx] = log.tau_exo[k], log.tau_child[k]
         plant.acceleration(q, v, tau)
-        out[k] = plant.brace_wrenches()
+        # the stacked weld forces, in BRACE_FRAMES order: what `brace_wrenches` reads per weld
+        flat[k] = plant.data.lambda_c
     return out

@@ -123,11 +123,11 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run_pool(specs: Sequence[RunSpec], workers: int, finished) -> None:
-    """Run ``specs`` on a local process pool; on any error or interrupt, stop every worker."""
+def _run_pool(specs: Sequence, workers: int, finished, func: Callable = run_spec) -> None:
+    """Run ``func`` on each spec in a local process pool; on error or interrupt stop the pool."""
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
     try:
-        futures = {pool.submit(run_spec, spec): i for i, spec in enumerate(specs)}
+        futures = {pool.submit(func, spec): i for i, spec in enumerate(specs)}
         for future in as_completed(futures):
             finished(futures[future], future.result())
     except BaseException:
@@ -141,7 +141,7 @@ def _run_pool(specs: Sequence[RunSpec], workers: int, finished) -> None:
     pool.shutdown(wait=True)
 
 
-def _run_dask(specs, workers: int, scheduler: str, finished) -> None:
+def _run_dask(specs, workers: int, scheduler: str, finished, func: Callable = run_spec) -> None:
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ModuleNotFoundError as exc:
@@ -155,7 +155,7 @@ def _run_dask(specs, workers: int, scheduler: str, finished) -> None:
     else:
         raise ParameterError("scheduler", scheduler, "dask or a scheduler address tcp://host:port")
     try:
-        futures = client.map(run_spec, list(specs), pure=False)
+        futures = client.map(func, list(specs), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         for future in as_completed(futures):
             finished(index[future.key], future.result())

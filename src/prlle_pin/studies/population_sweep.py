@@ -1,0 +1,232 @@
+"""Resumable population sweeps: `runs.csv` row by row, `summary.csv`, `envelope.png`, bands.
+
+One task per child runs all its assist levels (the lowest is the reductions' reference) in a
+worker and returns its `runs.csv` rows; the parent appends them in one write as each child
+finishes, so an interrupted sweep keeps every finished child whole. The folder's
+``sweep.json`` records the sweep's specification; the same command into the same folder
+continues (children already in `runs.csv` are not recomputed), a different one is refused.
+When every child is done, `runs.csv` is rewritten in draw order (a resumed sweep's file equals
+a clean one's) and the summary, the envelope and the bands are written.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .._io import write_file
+from ..errors import InertiaRepairWarning, ParameterError
+from ..model.anthropometry import Subject
+from ..naming import ACTUATED_JOINTS, BRACE_NAMES, SIDES
+from ..results.metrics import level_key
+from ..results.population import (
+    BRACE_QUANTITIES,
+    JOINT_QUANTITIES,
+    ROW_KEYS,
+    csv_text,
+    number_column,
+    plot_bands,
+    plot_envelope,
+    read_runs,
+    run_row,
+    summary_table,
+    write_summary_table,
+)
+from .sweep import _run_dask, _run_pool
+
+SPEC_FILE = "sweep.json"
+RUNS_FILE = "runs.csv"
+#: The gaits a sweep can walk today; the normative gaits plug in here (issue 13).
+GAITS = ("paper",)
+
+
+def row_header() -> list[str]:
+    """The columns of `runs.csv`, in order."""
+    numbers = [
+        number_column(side, joint, q)
+        for side in SIDES
+        for joint in ACTUATED_JOINTS
+        for q in JOINT_QUANTITIES
+    ]
+    numbers += [
+        number_column(side, brace, q)
+        for side in SIDES
+        for brace in BRACE_NAMES
+        for q in BRACE_QUANTITIES
+    ]
+    return [*ROW_KEYS, *numbers]
+
+
+def make_gait(name: str):
+    """The `GaitTrajectory` of a sweep's ``--gait`` (the seam for issue 13's normative gaits)."""
+    if name not in GAITS:
+        raise ParameterError("gait", name, f"one of {', '.join(GAITS)} (normative gaits: issue 13)")
+    return None  # simulate_active's default: the paper's gait
+
+
+def run_child(task: tuple) -> list[dict]:
+    """All assist levels of one child; its `runs.csv` rows in level order (picklable)."""
+    from ..model.parameters import parameter_set
+    from ..sim.active import simulate_active
+
+    label, source, levels, kwargs, settle, gait, save = task
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaRepairWarning)
+        params = parameter_set(source)
+    runs = [simulate_active(params, c, gait=make_gait(gait), **kwargs) for c in sorted(levels)]
+    if save is not None:
+        for run in runs:
+            run.save(Path(save) / f"{label}-C{level_key(run.metadata['assist'])}")
+    return [run_row(r, settle, runs[0], child=label, gait=gait) for r in runs]
+
+
+def check_spec(out: Path, spec: Mapping) -> None:
+    """Record ``spec`` in ``out/sweep.json``, or refuse a folder holding a different sweep.
+
+    Raises:
+        ParameterError: ``out`` holds another sweep's specification, or files but no sweep.
+    """
+    path = out / SPEC_FILE
+    wanted = json.loads(json.dumps(spec))
+    if path.exists():
+        found = json.loads(path.read_text(encoding="utf-8"))
+        if found != wanted:
+            differ = sorted(k for k in set(found) | set(wanted) if found.get(k) != wanted.get(k))
+            raise ParameterError(
+                "--out",
+                str(out),
+                f"an empty folder or one holding this same sweep (it holds a sweep with another "
+                f"{', '.join(differ)})",
+            )
+        return
+    if out.exists() and any(out.iterdir()):
+        raise ParameterError("--out", str(out), "an empty folder or one holding a sweep.json")
+    write_file(path, json.dumps(wanted, indent=2, sort_keys=True) + "\n")
+
+
+def _append(path: Path, text: str) -> None:
+    """Append complete lines in one write, flushed to disk."""
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        data = text.encode("utf-8")
+        written = 0
+        while written < len(data):
+            written += os.write(fd, data[written:])
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _finished_rows(path: Path, levels: Sequence[float]) -> list[dict]:
+    """The whole children's rows of an existing `runs.csv` (a cut last line is dropped)."""
+    if not path.exists():
+        return []
+    rows = read_runs(path)
+    per: dict[str, list] = {}
+    for row in rows:
+        per.setdefault(row["child"], []).append(row)
+    wanted = sorted(float(c) for c in levels)
+    keep = [r for rs in per.values() if sorted(r["assist"] for r in rs) == wanted for r in rs]
+    return keep
+
+
+def population_sweep(
+    children: Sequence[tuple[str, str | Subject]],
+    levels: Sequence[float],
+    kwargs: dict,
+    settle: float,
+    out: str | os.PathLike,
+    spec: Mapping,
+    *,
+    gait: str = "paper",
+    unfit: Sequence = (),
+    limits: Mapping[str, float] | None = None,
+    envelope=None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = False,
+    plots: bool = True,
+    on_progress: Callable[[int, int], None] | None = None,
+    save_runs: str | os.PathLike | None = None,
+) -> list[dict]:
+    """Run (or continue) a sweep into ``out``; return every `runs.csv` row in draw order.
+
+    Args:
+        children: (label, parameter source) per child the device fits, in draw order.
+        levels: Assist fractions C.
+        kwargs: Keyword arguments of `simulate_active` for every run.
+        settle: Metrics over t ≥ settle [s].
+        out: The sweep's folder.
+        spec: Everything that defines the sweep (recorded in ``sweep.json``).
+        gait: The gait's name (`GAITS`).
+        unfit: `Unfit` children, listed in the summary.
+        limits: Actuator limits per ``{side}.{joint}.{quantity}`` (the device files' seam).
+        envelope: Actuator envelope per joint for `plot_envelope` (the same seam).
+        workers: Local processes.
+        scheduler: None, ``"dask"`` or ``"tcp://host:port"``.
+        progress: Show a progress bar with an ETA.
+        plots: Write ``envelope.png`` and ``summary.png``.
+        on_progress: Called with (runs done, runs in all) after each child.
+        save_runs: A folder to save every run in (``{child}-C{level}``), or None.
+    """
+    out = Path(out)
+    make_gait(gait)
+    labels = [label for label, _ in children]
+    if len(set(labels)) != len(labels):
+        raise ParameterError("children", labels, "unique names")
+    check_spec(out, spec)
+    path = out / RUNS_FILE
+    header = row_header()
+    done = _finished_rows(path, levels)
+    names = {r["child"] for r in done}
+    # rewrite what survives (drops a cut line or a child with some levels only)
+    write_file(path, csv_text(done, header, True))
+    todo = [(label, source) for label, source in children if label not in names]
+    tasks = [
+        (label, source, list(levels), kwargs, settle, gait, save_runs) for label, source in todo
+    ]
+    total = len(children) * len(levels)
+    count = len(done)
+    bar = tqdm(total=total, initial=count, disable=not progress, desc="runs", unit="run")
+    if on_progress is not None:
+        on_progress(count, total)
+
+    def finished(i: int, rows: list[dict]) -> None:
+        nonlocal count
+        _append(path, csv_text(rows, header, False))
+        count += len(rows)
+        bar.update(len(rows))
+        if on_progress is not None:
+            on_progress(count, total)
+
+    try:
+        if tasks:
+            if scheduler is not None:
+                _run_dask(tasks, workers, scheduler, finished, run_child)
+            elif workers == 1:
+                for i, task in enumerate(tasks):
+                    finished(i, run_child(task))
+            else:
+                _run_pool(tasks, workers, finished, run_child)
+    finally:
+        bar.close()
+    rows = read_runs(path)
+    order = {label: i for i, label in enumerate(labels)}
+    rows.sort(key=lambda r: (order.get(r["child"], len(order)), r["assist"]))
+    write_file(path, csv_text(rows, header, True))
+    summary = summary_table(rows, limits)
+    write_summary_table(summary, out / "summary.csv", unfit)
+    if plots:
+        plot_envelope(rows, out / "envelope.png", envelope)
+        plot_bands(summary, out / "summary.png")
+    return rows
+
+
+def sweep_spec(**fields) -> dict:
+    """A sweep's specification: the given fields, JSON-plain, for ``sweep.json``."""
+    return json.loads(json.dumps(fields, default=str))
