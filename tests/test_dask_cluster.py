@@ -87,7 +87,8 @@ def cluster(tmp_path):
 
 def test_cluster_results_equal_local_bit_for_bit(cluster, tmp_path):
     """runs.csv from the two-worker cluster equals the in-process sweep's byte for byte (floats written by repr)."""
-    fits, unfit = fit_population(draw_population("age=8-12,n=5,seed=9"))
+    drawn, rejected = draw_population("age=8-12,n=5,seed=9")
+    fits, unfit = fit_population(drawn)
     children = [(k.name, k) for k in fits]
     args = ([0.0, 0.4], {"duration": 12.0}, 2.0)
     local = population_sweep(

@@ -70,20 +70,25 @@ def test_preset_masses_come_from_the_same_bmi_chart():
 
 def test_draw_is_reproducible_and_balanced():
     """The same seed gives the same children; both sexes are half and half; ages in range."""
-    a = draw_population("age=8-12,n=101,seed=7")
-    b = draw_population("age=8-12,n=101,seed=7")
-    c = draw_population("age=8-12,n=101,seed=8")
+    a = draw_population("age=8-12,n=101,seed=7")[0]
+    b = draw_population("age=8-12,n=101,seed=7")[0]
+    c = draw_population("age=8-12,n=101,seed=8")[0]
     assert a == b and a != c
     sexes = [k.sex for k in a]
     assert sexes.count("female") == 50 and sexes.count("male") == 51
     assert all(8.0 <= k.age < 13.0 for k in a)
     assert len({k.name for k in a}) == 101
-    assert {k.sex for k in draw_population("age=10,n=20,sex=male")} == {"male"}
+    assert {k.sex for k in draw_population("age=10,n=20,sex=male")[0]} == {"male"}
 
 
 def test_draw_matches_the_chart_medians():
     """Per sex and whole year, the sample medians of height and BMI lie within 4 standard errors of the LMS medians."""
-    children = draw_population("age=8-12,n=20000,sex=both,seed=3")
+    children, rejected = draw_population("age=8-12,n=20000,sex=both,seed=3")
+    assert len(children) + len(rejected) == 20000
+    # only the steep upper tail of BMI-for-age leaves the charts' plausible range
+    assert len(rejected) < 0.005 * 20000
+    for u in rejected:
+        assert not (u.mass / u.height**2 <= 40.0)
     ages = np.array([k.age for k in children])
     sexes = np.array([k.sex for k in children])
     z_h, z_b = [], []
@@ -127,8 +132,8 @@ def test_draw_matches_the_chart_medians():
 
 def test_unfit_children_are_listed_not_dropped():
     """Every drawn child is either fitted or listed with the device's reason; none vanish."""
-    children = draw_population("age=8-12,n=300,seed=1")
+    children, rejected = draw_population("age=8-12,n=300,seed=1")
     fits, unfit = fit_population(children)
-    assert len(fits) + len(unfit) == 300
-    assert {k.name for k in fits} | {u.subject.name for u in unfit} == {k.name for k in children}
+    assert len(fits) + len(unfit) + len(rejected) == 300
+    assert {k.name for k in fits} | {u.name for u in unfit} == {k.name for k in children}
     assert all("does not fit" in u.reason for u in unfit)

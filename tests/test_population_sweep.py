@@ -20,7 +20,9 @@ LEVELS = [0.0, 0.5]
 
 
 def _children(n=4, seed=2):
-    fits, unfit = fit_population(draw_population(f"age=8-12,n={n},seed={seed}"))
+    drawn, rejected = draw_population(f"age=8-12,n={n},seed={seed}")
+    fits, unfit = fit_population(drawn)
+    unfit = rejected + unfit
     return [(k.name, k) for k in fits], unfit
 
 
@@ -71,12 +73,12 @@ def test_summary_percentiles_equal_numpy(clean):
 
 
 def test_unfit_children_are_listed_in_the_summary(clean):
-    """The summary states how many drawn children the device cannot fit and names each."""
+    """The summary states how many drawn children are not simulated and names each."""
     out, _, unfit, _ = clean
     text = (out / "summary.csv").read_text()
-    assert f"# children the device cannot fit: {len(unfit)}" in text
+    assert f"(outside the charts or the device): {len(unfit)}" in text
     for u in unfit:
-        assert f"# unfit {u.subject.name} " in text
+        assert f"# unfit {u.name} " in text
 
 
 def test_interrupted_sweep_resumes_to_the_clean_rows(clean, tmp_path):

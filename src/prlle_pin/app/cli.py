@@ -476,7 +476,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     population = parse_population(args.population) if args.population else None
     unfit = []
     if population is not None:
-        fits, unfit = fit_population(draw_population(population))
+        drawn, unfit = draw_population(population)
+        fits, unfit_device = fit_population(drawn)
+        unfit = sorted(unfit + unfit_device, key=lambda u: u.name)
         sources += fits
     if not sources:
         raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
@@ -548,8 +550,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     if population is not None:
         print(
-            f"{len(unfit)} of {population.n} drawn children the device cannot fit "
-            "(listed in summary.csv)"
+            f"{len(unfit)} of {population.n} drawn children are outside the charts or the "
+            "device and not simulated (listed in summary.csv)"
         )
     print(f"wrote {runs_csv} ({len(rows)} rows) and {out / 'summary.csv'}")
     return 0

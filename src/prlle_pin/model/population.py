@@ -155,11 +155,39 @@ def lms_value(l_: np.ndarray, m: np.ndarray, s: np.ndarray, z: np.ndarray) -> np
     return np.where(small, m * np.exp(s * z), m * (1.0 + safe * s * z) ** (1.0 / safe))
 
 
-def draw_population(spec: PopulationSpec | str) -> list[Subject]:
+@dataclass(frozen=True)
+class Unfit:
+    """A drawn child that is not simulated: outside the charts' plausible range or the device's.
+
+    Attributes:
+        name: The child's label.
+        age: Age [years].
+        sex: ``"female"`` or ``"male"``.
+        height: Standing height [m].
+        mass: Body mass [kg] (NaN where the LMS curve is undefined at the drawn percentile).
+        reason: Why (the `ParameterError` or `DeviceFitError` message).
+    """
+
+    name: str
+    age: float
+    sex: str
+    height: float
+    mass: float
+    reason: str
+
+
+def draw_population(spec: PopulationSpec | str) -> tuple[list[Subject], list[Unfit]]:
     """The children of ``spec``, named ``c0000``, ``c0001``, … in draw order.
 
     Each child's age, sex, height percentile z_h and BMI percentile z_b come from one stream
     of numpy's PCG64 seeded with ``spec.seed`` (z_h and z_b independent standard normals).
+    The BMI-for-age curves have L ≈ −2 to −3, so their upper tail is steep and beyond
+    z = −1/(L S) (about +3.3 SD) undefined; a draw there, or one whose body mass index lies
+    outside the range `Subject` accepts, is returned in the second list with the reason
+    (n counts every drawn child; none is dropped silently).
+
+    Returns:
+        The children, and the drawn children that are not valid subjects.
     """
     if isinstance(spec, str):
         spec = parse_population(spec)
@@ -175,36 +203,37 @@ def draw_population(spec: PopulationSpec | str) -> list[Subject]:
     z = rng.standard_normal((n, 2))
     heights = np.empty(n)
     bmis = np.empty(n)
-    for sex in ("female", "male"):
-        pick = sexes == sex
-        if not pick.any():
-            continue
-        heights[pick] = lms_value(*lms("height", sex, ages[pick]), z[pick, 0]) / 100.0
-        bmis[pick] = lms_value(*lms("bmi", sex, ages[pick]), z[pick, 1])
+    with np.errstate(invalid="ignore"):
+        for sex in ("female", "male"):
+            pick = sexes == sex
+            if not pick.any():
+                continue
+            heights[pick] = lms_value(*lms("height", sex, ages[pick]), z[pick, 0]) / 100.0
+            bmis[pick] = lms_value(*lms("bmi", sex, ages[pick]), z[pick, 1])
     width = max(4, len(str(n - 1)))
-    return [
-        Subject(
-            float(ages[i]),
-            str(sexes[i]),
-            float(heights[i]),
-            float(bmis[i] * heights[i] ** 2),
-            name=f"c{i:0{width}d}",
-        )
-        for i in range(n)
-    ]
-
-
-@dataclass(frozen=True)
-class Unfit:
-    """A drawn child the device cannot fit.
-
-    Attributes:
-        subject: The child.
-        reason: The `DeviceFitError` message (quantity, value and the device's range).
-    """
-
-    subject: Subject
-    reason: str
+    children, rejected = [], []
+    for i in range(n):
+        name = f"c{i:0{width}d}"
+        age, sex, height = float(ages[i]), str(sexes[i]), float(heights[i])
+        mass = float(bmis[i] * heights[i] ** 2)
+        if not (np.isfinite(height) and np.isfinite(mass)):
+            rejected.append(
+                Unfit(
+                    name,
+                    age,
+                    sex,
+                    height,
+                    mass,
+                    f"percentiles z = ({z[i, 0]:.3f}, {z[i, 1]:.3f}) lie beyond the LMS curves' "
+                    "range (1 + L S z ≤ 0)",
+                )
+            )
+            continue
+        try:
+            children.append(Subject(age, sex, height, mass, name=name))
+        except ParameterError as exc:
+            rejected.append(Unfit(name, age, sex, height, mass, f"outside the charts: {exc}"))
+    return children, rejected
 
 
 def fit_population(children: list[Subject], device=None) -> tuple[list[Subject], list[Unfit]]:
@@ -222,7 +251,9 @@ def fit_population(children: list[Subject], device=None) -> tuple[list[Subject],
         try:
             device.fit(child)
         except DeviceFitError as exc:
-            unfit.append(Unfit(child, str(exc)))
+            unfit.append(
+                Unfit(child.name, child.age, child.sex, child.height, child.mass, str(exc))
+            )
         else:
             fits.append(child)
     return fits, unfit

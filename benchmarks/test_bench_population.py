@@ -1,0 +1,179 @@
+"""Population sizing costs, each as a ratio against a bare RK4 loop measured in the same session.
+
+Run: ``pytest benchmarks/test_bench_population.py --benchmark-only -s``. The baseline is a bare
+RK4 loop of raw Pinocchio calls on one child's lumped model (one RNEA for the controller and
+one ABA for the plant per stage) over the same gait and duration. Then:
+
+- one active run of a drawn child on the coupled plant with rigid braces (the shortcut: lumped
+  legs plus brace wrenches at the logged samples), model building included (caches cleared);
+- the same run by the full constrained solver, for the shortcut's gain;
+- a slice of the 1000-child × 3-assist population sweep (``--workers 2``; the slice's size is
+  ``PRLLE_BENCH_SLICE``, default 100 children) and its extrapolation to the whole sweep.
+
+The gait is the paper's (10-s cycle) over 30 s until the normative gaits land (issue 13); the
+shared machine's load enters every number, the ratios less so.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from prlle_pin.model import pinbuild
+from prlle_pin.model import urdf as urdf_module
+from prlle_pin.model.parameters import parameter_set
+from prlle_pin.model.population import draw_population, fit_population
+from prlle_pin.sim.active import simulate_active
+from prlle_pin.sim.gait import GaitTrajectory
+from prlle_pin.sim.plant import LumpedPlant
+
+DURATION, DT = 30.0, 0.01
+SPEC = "age=8-12,n=1000,sex=both,seed=1"
+LEVELS = (0.0, 0.3, 0.6)
+SLICE = int(os.environ.get("PRLLE_BENCH_SLICE", "100"))
+MEANS: dict[str, float] = {}
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    CHILDREN, UNFIT = fit_population(draw_population(SPEC)[0])
+CHILD = CHILDREN[0]
+
+
+def _desired(index, n, dt):
+    grid = np.arange(2 * n + 1) * dt / 2
+    gait = GaitTrajectory.paper()
+    parts = [gait.desired(grid, side) for side in ("right", "left")]
+    out = []
+    for i in range(3):
+        x = np.empty((len(grid), 10))
+        x[:, index] = np.hstack([p[i] for p in parts])
+        out.append(x)
+    return out
+
+
+def bare_loop(model, data, qd, vd, ad, n, dt):
+    """RK4 with one RNEA (controller) and one ABA (plant) per stage, nothing else."""
+    q, v = np.zeros(model.nq), np.zeros(model.nv)
+    kp, kd = 25.0, 10.0
+
+    def f(q, v, j):
+        tau = pin.rnea(model, data, q, v, ad[j] + kd * (vd[j] - v) + kp * (qd[j] - q))
+        return pin.aba(model, data, q, v, tau)
+
+    for k in range(n):
+        j = 2 * k
+        a1 = f(q, v, j)
+        q2, v2 = q + 0.5 * dt * v, v + 0.5 * dt * a1
+        a2 = f(q2, v2, j + 1)
+        q3, v3 = q + 0.5 * dt * v2, v + 0.5 * dt * a2
+        a3 = f(q3, v3, j + 1)
+        q4, v4 = q + dt * v3, v + dt * a3
+        a4 = f(q4, v4, j + 2)
+        q = q + dt / 6 * (v + 2 * v2 + 2 * v3 + v4)
+        v = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    return q
+
+
+def _mean(benchmark, key):
+    if benchmark.stats:  # None under --benchmark-disable
+        MEANS[key] = benchmark.stats.stats.mean
+    return MEANS.get(key)
+
+
+def _ratio(key):
+    base = MEANS.get("bare")
+    if base and key in MEANS:
+        ratio = MEANS[key] / base
+        print(f"\n{key}: {MEANS[key]:.3f} s = {ratio:.2f} x the bare RK4 loop ({base:.3f} s)")
+        return ratio
+    return None
+
+
+@pytest.mark.benchmark(group="population-run")
+def test_bare_rk4_loop(benchmark):
+    plant = LumpedPlant(parameter_set(CHILD))
+    n = int(round(DURATION / DT))
+    qd, vd, ad = _desired(plant.index, n, DT)
+    benchmark.pedantic(
+        bare_loop, (plant.model, plant.model.createData(), qd, vd, ad, n, DT), rounds=3
+    )
+    _mean(benchmark, "bare")
+
+
+def _one_run(solver):
+    pinbuild._CACHE.clear()
+    urdf_module._URDF_CACHE.clear()
+    return simulate_active(parameter_set(CHILD), 0.3, duration=DURATION, solver=solver)
+
+
+@pytest.mark.benchmark(group="population-run")
+def test_one_run_with_model_building(benchmark):
+    result = benchmark.pedantic(_one_run, ("auto",), rounds=3)
+    assert result.metadata["solver"] != "plant"
+    _mean(benchmark, "shortcut run incl. models")
+    benchmark.extra_info["ratio_to_bare"] = _ratio("shortcut run incl. models")
+
+
+@pytest.mark.benchmark(group="population-run")
+def test_one_run_full_solver(benchmark):
+    result = benchmark.pedantic(_one_run, ("full",), rounds=2)
+    assert result.metadata["solver"] == "plant"
+    _mean(benchmark, "full-solver run incl. models")
+    benchmark.extra_info["ratio_to_bare"] = _ratio("full-solver run incl. models")
+
+
+def _slice(out):
+    from prlle_pin.studies.population_sweep import population_sweep, sweep_spec
+
+    drawn, rejected = draw_population(SPEC)
+    keep = {f"c{i:04d}" for i in range(SLICE)}  # the first SLICE children drawn
+    fits, unfit = fit_population([k for k in drawn if k.name in keep])
+    unfit = [u for u in rejected if u.name in keep] + unfit
+    start = time.perf_counter()
+    rows = population_sweep(
+        [(k.name, k) for k in fits],
+        LEVELS,
+        {"duration": DURATION},
+        10.0,
+        out,
+        sweep_spec(population=SPEC, slice=SLICE),
+        unfit=unfit,
+        workers=2,
+    )
+    return rows, len(fits), time.perf_counter() - start
+
+
+@pytest.mark.slow
+@pytest.mark.benchmark(group="population-sweep")
+def test_population_slice_workers_2(benchmark, tmp_path_factory):
+    runs = {}
+
+    def once():
+        rows, fitted, seconds = _slice(tmp_path_factory.mktemp("slice") / "sweep")
+        runs.update(rows=len(rows), fitted=fitted, seconds=seconds)
+        return rows
+
+    rows = benchmark.pedantic(once, rounds=1, iterations=1)
+    assert len(rows) == runs["fitted"] * len(LEVELS)
+    seconds = runs["seconds"]
+    whole = seconds * 1000 / SLICE
+    benchmark.extra_info.update(
+        children=SLICE,
+        fitted=runs["fitted"],
+        runs=runs["rows"],
+        seconds=seconds,
+        extrapolated_1000_children_s=whole,
+    )
+    base = MEANS.get("bare")
+    per_run = seconds * 2 / max(runs["rows"], 1)  # two workers
+    print(
+        f"\n{SLICE}-child slice ({runs['fitted']} fitted, {runs['rows']} runs, --workers 2): "
+        f"{seconds:.1f} s, {per_run:.2f} core-s per run"
+        + (f" = {per_run / base:.2f} x the bare loop" if base else "")
+        + f"; extrapolated to 1000 children × 3 levels: {whole:.0f} s ({whole / 60:.1f} min)"
+    )
