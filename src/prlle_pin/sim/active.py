@@ -218,9 +218,14 @@ def simulate_active(
         if not (np.isfinite(value) and value >= 0.0):
             raise ParameterError(name, value, "a non-negative number")
 
+    # on one chain (lumped plant or the shortcut) the child's state is the device's, so with the
+    # same gains the child's computed torque is the device's: computed once, bit for bit the same
+    shared = coupled is None and child_ctc is device_ctc and np.array_equal(cx, ex)
+
     def f(q, v, s, j):
         qe, ve = q[ex], v[ex]
-        tau_ref = assist * device_ctc(qe, ve, qd[j], vd[j], ad[j])
+        tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
+        tau_ref = assist * tau_ctc
         tau_ref[idle] = 0.0
         tau_exo = -transverse_stiffness * qe - transverse_damping * ve
         tau_exo[motor] = 0.0
@@ -230,7 +235,10 @@ def simulate_active(
         else:
             tau_exo[motor] = bank.torque(s)
             sdot = bank.derivative(s, tau_ref[motor])
-        tau_child = child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j]) - tau_exo
+        if shared:
+            tau_child = tau_ctc - tau_exo
+        else:
+            tau_child = child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j]) - tau_exo
         if coupled is None:
             a = sim.acceleration(q, v, tau_exo + tau_child)
         else:

@@ -3,11 +3,11 @@
 With aligned axes and rigid 6D welds the coupled plant's child and exoskeleton joints move as
 one: its motion is the lumped plant's (to 1e-15 rad, a test), so a run may integrate the lumped
 legs (ABA, nv = 10) instead of solving the constrained coupled system (nv = 20, six welds)
-four times per RK4 step. The brace wrenches the full solver logs at each sample are then
-recomputed at the logged samples only, by the same `pinocchio.constraintDynamics` call on the
-coupled model at the logged state and torques (one call per logged row instead of four per
-step). Both give the full solver's numbers to round-off (tests: motion to 1e-9 rad, wrenches
-to 1e-6 of each series' peak, on every parameter set). Misaligned axes and compliant braces
+four times per RK4 step. The brace wrenches are then computed at the logged samples only,
+as the minimum-norm wrenches that produce the logged motion (`brace_wrenches_at`). Tests, on
+every parameter set: the motion equals the full solver's to 1e-9 rad and the braces'
+generalised forces Jᵀw to 1e-6 of their peak; the individual split among the redundant welds
+agrees within the full solver's own round-off sensitivity. Misaligned axes and compliant braces
 are not covered: there the child's and the device's joints differ and the full solver runs.
 """
 
@@ -55,37 +55,53 @@ def brace_wrenches_at(
     log,
     armature: dict[int, float] | None = None,
 ) -> np.ndarray:
-    """The rigid braces' wrenches at every logged row of a lumped-plant run.
+    """The rigid braces' minimum-norm wrenches at every logged row of a lumped-plant run.
+
+    At each row the braces' generalised force on the coupled model is fixed by the motion:
+    Jᵀ w = M q̈ + h − τ (one RNEA at the logged q, q̇, q̈ with both trees moving as the lumped
+    legs). The six welds over-determine the legs (J is 36 × 20 of rank 10), so w is chosen as
+    the minimum-norm solution (SI units), by a batched pseudo-inverse. That is the split the
+    full solver aims at: its proximal iterations (μ = 1e-9, 30 iterations) return it up to
+    round-off amplified in J's null space (a 1e-15 rad change of the state moves its wrenches
+    by about 0.3 % of their peak, a test), while Jᵀ w agrees to round-off.
 
     Args:
         params: The run's parameter set.
         index: The lumped model's column of each (side, joint), SIDES × JOINTS order.
-        log: The run's `RunLog` (q, v, tau_exo and the child's q_child, v_child, tau_child, in
-            the lumped model's joint order).
+        log: The run's `RunLog` (q, v, a, tau_exo and the child's q_child, v_child,
+            tau_child, in the lumped model's joint order).
         armature: Reflected rotor inertia [kg·m²] per lumped column on the device's joints.
 
     Returns:
         Array (rows, 2, 3, 6) of (f [N], τ [N·m]) per side and brace, in the child's brace frame,
         as `CoupledPlant.brace_wrenches` reports them.
     """
+    import pinocchio as pin
+
     from .braces import CoupledPlant
     from .engine import joint_maps
 
     plant = CoupledPlant(params)
+    model, data = plant.model, plant.model.createData()
     ex, cx = joint_maps(index, plant)
     for column, value in (armature or {}).items():
-        plant.model.armature[ex[column]] += value
+        model.armature[ex[column]] += value
     rows = len(log.q)
-    out = np.empty((rows, 2, 3, 6))
-    q = np.zeros(plant.model.nv)
-    v = np.zeros(plant.model.nv)
-    tau = np.zeros(plant.model.nv)
-    flat = out.reshape(rows, 36)
+    nv = model.nv
+    q, v, a, tau = (np.zeros((rows, nv)) for _ in range(4))
+    q[:, ex], q[:, cx] = log.q, log.q_child
+    v[:, ex], v[:, cx] = log.v, log.v_child
+    a[:, ex], a[:, cx] = log.a, log.a
+    tau[:, ex], tau[:, cx] = log.tau_exo, log.tau_child
+    cdatas = plant.constraint_data
+    generalised = np.empty((rows, nv))
+    jacobians = np.empty((rows, nv, 36))
     for k in range(rows):
-        q[ex], q[cx] = log.q[k], log.q_child[k]
-        v[ex], v[cx] = log.v[k], log.v_child[k]
-        tau[ex], tau[cx] = log.tau_exo[k], log.tau_child[k]
-        plant.acceleration(q, v, tau)
-        # the stacked weld forces, in BRACE_FRAMES order: what `brace_wrenches` reads per weld
-        flat[k] = plant.data.lambda_c
-    return out
+        pin.computeJointJacobians(model, data, q[k])
+        for constraint, constraint_data in zip(plant.constraints, cdatas, strict=True):
+            constraint.calc(model, data, constraint_data)  # the welds' frames at this q
+        generalised[k] = pin.rnea(model, data, q[k], v[k], a[k]) - tau[k]
+        jacobians[k] = pin.getConstraintsJacobian(model, data, plant.constraints, cdatas).T
+    # minimum-norm w with Jᵀ w = g, rows at once; rank 10 of 20, so cut the zero singular values
+    wrenches = np.einsum("kij,kj->ki", np.linalg.pinv(jacobians, rcond=1e-10), generalised)
+    return wrenches.reshape(rows, 2, 3, 6)
