@@ -60,10 +60,11 @@ def brace_wrenches_at(
     At each row the braces' generalised force on the coupled model is fixed by the motion:
     Jᵀ w = M q̈ + h − τ (one RNEA at the logged q, q̇, q̈ with both trees moving as the lumped
     legs). The six welds over-determine the legs (J is 36 × 20 of rank 10), so w is chosen as
-    the minimum-norm solution (SI units), by a batched pseudo-inverse. That is the split the
-    full solver aims at: its proximal iterations (μ = 1e-9, 30 iterations) return it up to
-    round-off amplified in J's null space (a 1e-15 rad change of the state moves its wrenches
-    by about 0.3 % of their peak, a test), while Jᵀ w agrees to round-off.
+    the minimum-norm solution (SI units), by the normal equations of the child's columns.
+    That is the split the full solver aims at: its proximal iterations (μ = 1e-9, 30
+    iterations) return it up to round-off amplified in J's null space (a 1e-15 rad change of
+    the state moves its wrenches by about 0.3 % of their peak, a test), while Jᵀ w agrees to
+    round-off.
 
     Args:
         params: The run's parameter set.
@@ -102,6 +103,11 @@ def brace_wrenches_at(
             constraint.calc(model, data, constraint_data)  # the welds' frames at this q
         generalised[k] = pin.rnea(model, data, q[k], v[k], a[k]) - tau[k]
         jacobians[k] = pin.getConstraintsJacobian(model, data, plant.constraints, cdatas).T
-    # minimum-norm w with Jᵀ w = g, rows at once; rank 10 of 20, so cut the zero singular values
-    wrenches = np.einsum("kij,kj->ki", np.linalg.pinv(jacobians, rcond=1e-10), generalised)
+    # With aligned axes J = [A, −A] on (child, device) columns, A (36 × 10) of full rank, and
+    # g_device = −g_child (the legs move as one): Jᵀ w = g is Aᵀ w = g_child, whose minimum-norm
+    # solution is w = A (AᵀA)⁻¹ g_child; all rows at once
+    child_t = jacobians[:, cx, :]  # Aᵀ, (rows, 10, 36)
+    normal = child_t @ child_t.transpose(0, 2, 1)
+    y = np.linalg.solve(normal, generalised[:, cx, None])
+    wrenches = (child_t.transpose(0, 2, 1) @ y)[..., 0]
     return wrenches.reshape(rows, 2, 3, 6)
