@@ -164,7 +164,7 @@ def test_simulate_with_a_malformed_gait_csv_is_one_line_exit_2(tmp_path, capsys)
 
 
 def test_sweep_writes_one_row_per_child_and_level(tmp_path, capsys):
-    """`prlle sweep` over a preset and a CSV of children writes summary.csv (one row per run) and a plot."""
+    """`prlle sweep` over a preset and a CSV of children writes runs.csv (one row per run), summary.csv and the plots."""
     import csv
 
     children = tmp_path / "children.csv"
@@ -175,16 +175,20 @@ def test_sweep_writes_one_row_per_child_and_level(tmp_path, capsys):
          "--plant", "lumped", "--duration", "6", "--settle", "2", "--out", str(out)]
     )  # fmt: skip
     assert code == 0
-    rows = list(csv.DictReader((out / "summary.csv").open()))
+    rows = list(csv.DictReader((out / "runs.csv").open()))
     assert [(r["child"], r["assist"]) for r in rows] == [
         ("girl8", "0.0"), ("girl8", "0.5"), ("ana", "0.0"), ("ana", "0.5"),
     ]  # fmt: skip
     half = [r for r in rows if r["assist"] == "0.5"]
     for r in half:
-        assert float(r["child_torque_max_reduction_pct.knee"]) == pytest.approx(50.0, abs=0.5)
-        assert float(r["peak_power_w.knee"]) > 0.0
-    assert rows[2]["height"] == "1.3" and rows[2]["sex"] == "female"
+        assert float(r["right.knee.child_torque_max_reduction_pct"]) == pytest.approx(50.0, abs=0.5)
+        assert float(r["right.knee.peak_mechanical_power_w"]) > 0.0
+    assert rows[2]["height_m"] == "1.3" and rows[2]["sex"] == "female"
     assert (out / "summary.png").stat().st_size > 10_000
+    assert (out / "envelope.png").stat().st_size > 10_000
+    assert (
+        (out / "summary.csv").read_text().startswith("assist,side,item,quantity,n,p5,p50,p95,max")
+    )
 
 
 @pytest.mark.parametrize(
