@@ -1,0 +1,282 @@
+"""Population outputs: one `runs.csv` row per run, `summary.csv` percentiles, envelope and bands.
+
+`run_row` turns one finished run into a flat row (``child``, ``assist``, the child's
+anthropometry, the gait, then ``{side}.{joint}.{quantity}`` numbers). It is the one place the
+per-run numbers come from: today the peak actuator power, torque and speed of each actuated
+joint, the brace-force peaks and the child's torque reductions (`results.metrics`); the
+device issue's ``actuator_sizing`` numbers are added here when they exist. `summary_table`
+gives, per assist level, side and joint (or brace), the P5, P50, P95 and maximum of every
+number (numpy's default, linear percentile) and the count of runs over each actuator limit.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .._io import save_figure, write_file
+from ..naming import ACTUATED_JOINTS, BRACE_NAMES, SIDES
+from ..sim.result import SimulationResult
+from .metrics import assist_comparison, level_key, peak_actuator_power, peak_brace_forces, window
+
+#: Leading columns of a run row, before the ``{side}.{item}.{quantity}`` numbers.
+ROW_KEYS = ("child", "assist", "age", "sex", "height_m", "mass_kg", "gait")
+#: The per-joint numbers of a run (actuated joints).
+JOINT_QUANTITIES = (
+    "peak_torque_nm",
+    "rms_torque_nm",
+    "peak_speed_rad_s",
+    "peak_mechanical_power_w",
+    "child_torque_max_reduction_pct",
+    "child_torque_rms_reduction_nm",
+)
+#: The per-brace numbers of a run.
+BRACE_QUANTITIES = ("peak_force_n",)
+#: Percentile columns of the summary.
+PERCENTILES = (5, 50, 95)
+
+
+def number_column(side: str, item: str, quantity: str) -> str:
+    """``{side}.{item}.{quantity}``, e.g. ``right.knee.peak_torque_nm``."""
+    return f"{side}.{item}.{quantity}"
+
+
+def _sizing(result: SimulationResult, settle: float) -> dict[str, float]:
+    """Peak and RMS delivered torque, peak speed and peak power of each actuated joint."""
+    rows = window(result, settle)
+    power = peak_actuator_power(result, settle)
+    out = {}
+    for side in SIDES:
+        tau = result.joints(side, "tau_exo")[rows]
+        speed = result.joints(side, "v")[rows]
+        from ..naming import JOINTS
+
+        for joint in ACTUATED_JOINTS:
+            j = JOINTS.index(joint)
+            out[number_column(side, joint, "peak_torque_nm")] = float(np.max(np.abs(tau[:, j])))
+            out[number_column(side, joint, "rms_torque_nm")] = float(
+                np.sqrt(np.mean(tau[:, j] ** 2))
+            )
+            out[number_column(side, joint, "peak_speed_rad_s")] = float(
+                np.max(np.abs(speed[:, j]))
+            )
+            out[number_column(side, joint, "peak_mechanical_power_w")] = float(power[side][joint])
+    return out
+
+
+def run_row(
+    result: SimulationResult,
+    settle: float,
+    reference: SimulationResult | None = None,
+    *,
+    child: str | None = None,
+    gait: str | None = None,
+) -> dict:
+    """The `runs.csv` row of one run.
+
+    Args:
+        result: The run.
+        settle: Metrics over t ≥ settle [s].
+        reference: The same child's run at the lowest assist level (the reductions' reference;
+            None: the run is its own reference).
+        child: The child's label (default the run's parameter-set name).
+        gait: The gait's label (default the run's ``gait`` metadata).
+    """
+    meta = result.metadata
+    subject = meta.get("subject") or {}
+    row = {
+        "child": child or meta.get("parameter_set", ""),
+        "assist": float(meta["assist"]),
+        "age": subject.get("age", ""),
+        "sex": subject.get("sex", ""),
+        "height_m": subject.get("height", ""),
+        "mass_kg": subject.get("mass", ""),
+        "gait": gait or meta.get("gait", "paper"),
+    }
+    row.update(_sizing(result, settle))
+    forces = peak_brace_forces(result, settle)
+    for side in SIDES:
+        for brace in BRACE_NAMES:
+            value = forces[side][brace]
+            row[number_column(side, brace, "peak_force_n")] = (
+                float("nan") if value is None else float(value)
+            )
+    runs = [result] if reference is None or reference is result else [reference, result]
+    comparison = assist_comparison(runs, settle)
+    key = level_key(meta["assist"])
+    for side in SIDES:
+        for joint in ACTUATED_JOINTS:
+            for name, table in (
+                ("child_torque_max_reduction_pct", comparison.child_torque_max_reduction_pct),
+                ("child_torque_rms_reduction_nm", comparison.child_torque_rms_reduction_nm),
+            ):
+                value = table[key][side][joint]
+                row[number_column(side, joint, name)] = (
+                    float("nan") if value is None else float(value)
+                )
+    return row
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return "" if not math.isfinite(value) else repr(value)
+    return str(value)
+
+
+def csv_text(rows: Sequence[Mapping], header: Sequence[str], with_header: bool) -> str:
+    """Rows as CSV text (floats by repr, so they read back bit for bit; NaN as empty)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    if with_header:
+        writer.writerow(header)
+    for row in rows:
+        writer.writerow([_cell(row.get(k, "")) for k in header])
+    return buffer.getvalue()
+
+
+def read_runs(path: str | Path) -> list[dict]:
+    """The rows of a `runs.csv` (numbers as floats, empty cells as NaN; complete lines only)."""
+    text = Path(path).read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    rows = []
+    for raw in csv.DictReader(io.StringIO(text)):
+        row = {}
+        for key, value in raw.items():
+            if key in ("child", "sex", "gait"):
+                row[key] = value
+            else:
+                row[key] = float(value) if value != "" else float("nan")
+        rows.append(row)
+    return rows
+
+
+def summary_table(
+    rows: Sequence[Mapping], limits: Mapping[str, float] | None = None
+) -> list[dict]:
+    """Per assist level and ``{side}.{item}``: P5, P50, P95, max of each number; limit counts.
+
+    Args:
+        rows: `runs.csv` rows.
+        limits: ``{side}.{joint}.{quantity}`` → the actuator's limit (the device issue's
+            seam); the summary counts the runs above each (empty columns without limits).
+
+    Returns:
+        One row per (assist, side, item, quantity) with ``n`` (runs with a value), ``p5``,
+        ``p50``, ``p95``, ``max``, ``limit`` and ``n_over_limit``.
+    """
+    limits = dict(limits or {})
+    numbers = [k for k in (rows[0] if rows else {}) if k.count(".") == 2]
+    out = []
+    for level in sorted({float(r["assist"]) for r in rows}):
+        mine = [r for r in rows if float(r["assist"]) == level]
+        for column in numbers:
+            side, item, quantity = column.split(".")
+            values = np.array([float(r[column]) for r in mine], dtype=float)
+            values = values[np.isfinite(values)]
+            entry = {"assist": level, "side": side, "item": item, "quantity": quantity}
+            entry["n"] = len(values)
+            for p in PERCENTILES:
+                entry[f"p{p}"] = float(np.percentile(values, p)) if len(values) else float("nan")
+            entry["max"] = float(np.max(values)) if len(values) else float("nan")
+            limit = limits.get(column)
+            entry["limit"] = float("nan") if limit is None else float(limit)
+            entry["n_over_limit"] = "" if limit is None else int(np.sum(values > limit))
+            out.append(entry)
+    return out
+
+
+SUMMARY_KEYS = ("assist", "side", "item", "quantity", "n", "p5", "p50", "p95", "max", "limit")
+
+
+def write_summary_table(summary: Sequence[Mapping], path: str | Path, unfit=()) -> Path:
+    """Write `summary.csv` atomically; drawn children not simulated are listed after it.
+
+    The children outside the charts' range or the device's (`Unfit`) follow as ``#`` comment
+    lines (name, age, sex, height, mass, reason), so the table stays one table and the count
+    is in the file.
+    """
+    text = csv_text(summary, (*SUMMARY_KEYS, "n_over_limit"), True)
+    unfit = list(unfit)
+    text += f"# drawn children not simulated (outside the charts or the device): {len(unfit)}\n"
+    for u in unfit:
+        text += (
+            f"# unfit {u.name} age {u.age:.3f} {u.sex} height {u.height:.4f} m "
+            f"mass {u.mass:.2f} kg: {u.reason}\n"
+        )
+    return write_file(path, text)
+
+
+def plot_envelope(rows: Sequence[Mapping], path: str | Path, envelope=None, side: str = "right"):
+    """Per actuated joint, the population's (peak speed, peak torque) points per assist level.
+
+    Each run is one point at its peak speed [rad/s] and peak torque [N·m]; the P50 and P95 of
+    both are drawn as lines per level. ``envelope`` (joint → (speeds, continuous torques, peak
+    torques)) draws an actuator's envelope; the device issue supplies it.
+    """
+    from .plots import subplots
+
+    fig, axes = subplots(1, len(ACTUATED_JOINTS), figsize=(4.2 * len(ACTUATED_JOINTS), 3.8))
+    levels = sorted({float(r["assist"]) for r in rows})
+    for ax, joint in zip(axes, ACTUATED_JOINTS, strict=True):
+        for level in levels:
+            mine = [r for r in rows if float(r["assist"]) == level]
+            w = np.array([r[number_column(side, joint, "peak_speed_rad_s")] for r in mine])
+            t = np.array([r[number_column(side, joint, "peak_torque_nm")] for r in mine])
+            dots = ax.plot(w, t, ".", ms=3, alpha=0.35, label=f"C = {level:g}")
+            if len(w):
+                colour = dots[0].get_color()
+                for p, style in ((50, "-"), (95, "--")):
+                    ax.axhline(np.percentile(t, p), color=colour, ls=style, lw=0.8)
+                    ax.axvline(np.percentile(w, p), color=colour, ls=style, lw=0.8)
+        if envelope and joint in envelope:
+            speeds, continuous, peak = envelope[joint]
+            ax.plot(speeds, continuous, "k-", lw=1.2, label="continuous")
+            ax.plot(speeds, peak, "k:", lw=1.2, label="peak")
+        ax.set_title(f"{side} {joint.replace('_', ' ')} (— P50, -- P95)", fontsize=9)
+        ax.set_xlabel("peak speed [rad/s]")
+        ax.set_ylabel("peak torque [N·m]")
+        ax.ticklabel_format(useOffset=False)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return save_figure(fig, Path(path))
+
+
+def plot_bands(summary: Sequence[Mapping], path: str | Path, side: str = "right") -> Path:
+    """Bands against assist level: P5–P95 shaded, P50 line, max dotted, per actuated joint."""
+    from .plots import subplots
+
+    panels = (
+        ("peak_mechanical_power_w", "peak actuator power [W]"),
+        ("peak_torque_nm", "peak actuator torque [N·m]"),
+        ("child_torque_max_reduction_pct", "child torque drop [%]"),
+        ("peak_force_n", "peak brace force [N]"),
+    )
+    fig, axes = subplots(1, len(panels), figsize=(4.2 * len(panels), 3.8))
+    for ax, (quantity, title) in zip(axes, panels, strict=True):
+        items = dict.fromkeys(
+            r["item"] for r in summary if r["quantity"] == quantity and r["side"] == side
+        )
+        for item in items:
+            mine = [
+                r
+                for r in summary
+                if r["quantity"] == quantity and r["side"] == side and r["item"] == item
+            ]
+            c = np.array([100 * r["assist"] for r in mine])
+            line = ax.plot(c, [r["p50"] for r in mine], "o-", label=item.replace("_", " "))
+            colour = line[0].get_color()
+            ax.fill_between(
+                c, [r["p5"] for r in mine], [r["p95"] for r in mine], color=colour, alpha=0.2
+            )
+            ax.plot(c, [r["max"] for r in mine], ":", color=colour)
+        ax.set_title(f"{title}, {side}", fontsize=9)
+        ax.set_xlabel("assist [%]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return save_figure(fig, Path(path))
