@@ -8,7 +8,8 @@ one ABA for the plant per stage) over the same gait and duration. Then:
   legs plus brace wrenches at the logged samples), model building included (caches cleared);
 - the same run by the full constrained solver, for the shortcut's gain;
 - a slice of the 1000-child × 3-assist population sweep (``--workers 2``; the slice's size is
-  ``PRLLE_BENCH_SLICE``, default 100 children) and its extrapolation to the whole sweep.
+  ``PRLLE_BENCH_SLICE``, default 100 children; 6 when run once as a test) and its
+  extrapolation to the whole sweep.
 
 The gait is the paper's (10-s cycle) over 30 s until the normative gaits land (issue 13); the
 shared machine's load enters every number, the ratios less so.
@@ -127,11 +128,11 @@ def test_one_run_full_solver(benchmark):
     benchmark.extra_info["ratio_to_bare"] = _ratio("full-solver run incl. models")
 
 
-def _slice(out):
+def _slice(out, size):
     from prlle_pin.studies.population_sweep import population_sweep, sweep_spec
 
     drawn, rejected = draw_population(SPEC)
-    keep = {f"c{i:04d}" for i in range(SLICE)}  # the first SLICE children drawn
+    keep = {f"c{i:04d}" for i in range(size)}  # the first `size` children drawn
     fits, unfit = fit_population([k for k in drawn if k.name in keep])
     unfit = [u for u in rejected if u.name in keep] + unfit
     start = time.perf_counter()
@@ -141,7 +142,7 @@ def _slice(out):
         {"duration": DURATION},
         10.0,
         out,
-        sweep_spec(population=SPEC, slice=SLICE),
+        sweep_spec(population=SPEC, slice=size),
         unfit=unfit,
         workers=2,
     )
@@ -152,18 +153,20 @@ def _slice(out):
 @pytest.mark.benchmark(group="population-sweep")
 def test_population_slice_workers_2(benchmark, tmp_path_factory):
     runs = {}
+    # once as a test under --benchmark-disable (CI): a 6-child slice checks the path
+    size = 6 if getattr(benchmark, "disabled", False) else SLICE
 
     def once():
-        rows, fitted, seconds = _slice(tmp_path_factory.mktemp("slice") / "sweep")
+        rows, fitted, seconds = _slice(tmp_path_factory.mktemp("slice") / "sweep", size)
         runs.update(rows=len(rows), fitted=fitted, seconds=seconds)
         return rows
 
     rows = benchmark.pedantic(once, rounds=1, iterations=1)
     assert len(rows) == runs["fitted"] * len(LEVELS)
     seconds = runs["seconds"]
-    whole = seconds * 1000 / SLICE
+    whole = seconds * 1000 / size
     benchmark.extra_info.update(
-        children=SLICE,
+        children=size,
         fitted=runs["fitted"],
         runs=runs["rows"],
         seconds=seconds,
@@ -172,7 +175,7 @@ def test_population_slice_workers_2(benchmark, tmp_path_factory):
     base = MEANS.get("bare")
     per_run = seconds * 2 / max(runs["rows"], 1)  # two workers
     print(
-        f"\n{SLICE}-child slice ({runs['fitted']} fitted, {runs['rows']} runs, --workers 2): "
+        f"\n{size}-child slice ({runs['fitted']} fitted, {runs['rows']} runs, --workers 2): "
         f"{seconds:.1f} s, {per_run:.2f} core-s per run"
         + (f" = {per_run / base:.2f} x the bare loop" if base else "")
         + f"; extrapolated to 1000 children × 3 levels: {whole:.0f} s ({whole / 60:.1f} min)"
