@@ -77,6 +77,9 @@ def _compare(params, full, fast):
     wf, ws = _wrenches(full), _wrenches(fast)
     assert wf.shape == ws.shape and np.isfinite(wf).all() and np.isfinite(ws).all()
     split = float(np.max(np.abs(wf - ws).max(axis=0) / np.maximum(np.abs(wf).max(axis=0), 1e-300)))
+    # the shortcut's wrenches are the minimum-norm ones: never longer than the solver's
+    nf, ns = np.linalg.norm(wf, axis=1), np.linalg.norm(ws, axis=1)
+    assert np.all(ns <= nf * (1.0 + 1e-9) + 1e-12)
     # the generalised forces the braces exert, Jᵀ w, at every 25th row
     plant = CoupledPlant(params)
     from prlle_pin.sim.plant import LumpedPlant

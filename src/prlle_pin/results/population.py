@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import save_figure, write_file
-from ..naming import ACTUATED_JOINTS, BRACE_NAMES, SIDES
+from ..naming import ACTUATED_JOINTS, BRACE_NAMES, JOINTS, SIDES
 from ..sim.result import SimulationResult
 from .metrics import assist_comparison, level_key, peak_actuator_power, peak_brace_forces, window
 
@@ -54,17 +54,13 @@ def _sizing(result: SimulationResult, settle: float) -> dict[str, float]:
     for side in SIDES:
         tau = result.joints(side, "tau_exo")[rows]
         speed = result.joints(side, "v")[rows]
-        from ..naming import JOINTS
-
         for joint in ACTUATED_JOINTS:
             j = JOINTS.index(joint)
             out[number_column(side, joint, "peak_torque_nm")] = float(np.max(np.abs(tau[:, j])))
             out[number_column(side, joint, "rms_torque_nm")] = float(
                 np.sqrt(np.mean(tau[:, j] ** 2))
             )
-            out[number_column(side, joint, "peak_speed_rad_s")] = float(
-                np.max(np.abs(speed[:, j]))
-            )
+            out[number_column(side, joint, "peak_speed_rad_s")] = float(np.max(np.abs(speed[:, j])))
             out[number_column(side, joint, "peak_mechanical_power_w")] = float(power[side][joint])
     return out
 
@@ -156,9 +152,7 @@ def read_runs(path: str | Path) -> list[dict]:
     return rows
 
 
-def summary_table(
-    rows: Sequence[Mapping], limits: Mapping[str, float] | None = None
-) -> list[dict]:
+def summary_table(rows: Sequence[Mapping], limits: Mapping[str, float] | None = None) -> list[dict]:
     """Per assist level and ``{side}.{item}``: P5, P50, P95, max of each number; limit counts.
 
     Args:
