@@ -79,9 +79,7 @@ def test_prlle_lumped_run(benchmark):
     result = benchmark(simulate_passive, PARAMS, duration=30.0, dt=0.01)
     if benchmark.stats:  # None under --benchmark-disable (each benchmark run once, as a test)
         mean = benchmark.stats.stats.mean
-        print(
-            f"\n30-s passive run: {mean:.3f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x"
-        )
+        print(f"\n30-s passive run: {mean:.3f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x")
     assert len(result.t) == 3001
 
 
@@ -124,9 +122,7 @@ def test_prlle_coupled_run(benchmark):
     )
     if benchmark.stats:
         mean = benchmark.stats.stats.mean
-        print(
-            f"\n30-s coupled run: {mean:.2f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x"
-        )
+        print(f"\n30-s coupled run: {mean:.2f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x")
     assert (
         np.nanmax(np.abs(result.series["right.knee.q"] - result.series["right.knee.q_child"]))
         < 1e-6
