@@ -356,27 +356,11 @@ def check_out(path: str | os.PathLike, what: str = "--out") -> Path:
     return out
 
 
-#: Strides simulated and strides in the metrics window for a normative gait.
-NORMATIVE_STRIDES = (12, 10)
-
-
 def _timing(args: argparse.Namespace, gait) -> tuple[float, float, tuple[str, ...]]:
-    """``--duration`` and ``--settle`` [s], defaulted and checked before the run starts.
+    """``--duration`` and ``--settle`` [s], defaulted and checked (`run_timing`)."""
+    from ..results.metrics import run_timing
 
-    The paper's gait (or a CSV): 30 s, metrics after the first cycle; a normative gait: twelve
-    strides, metrics over the last ten. Every window must hold a whole cycle (see
-    `metrics_window`); the third value is the warnings of a short window the user chose.
-    """
-    from ..results.metrics import metrics_window
-
-    normative = str(getattr(gait, "source", "")).startswith("normative")
-    total, window = NORMATIVE_STRIDES
-    duration = args.duration
-    if duration is None:
-        duration = total * gait.period if normative else 30.0
-    default = max(gait.period, duration - window * gait.period) if normative else None
-    settle, notes = metrics_window(float(duration), gait.period, args.settle, default=default)
-    return float(duration), settle, notes
+    return run_timing(gait, args.duration, args.settle)
 
 
 def _warn(args: argparse.Namespace, notes: tuple[str, ...]) -> None:
@@ -546,75 +530,137 @@ def _check_fits(sources: list, device, progress: bool) -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from ..results.summary import plot_summary, read_children, summary_rows, write_summary
+    from dataclasses import asdict
+
+    from ..model.population import draw_population, fit_population, parse_population
+    from ..results.population import device_limits
+    from ..results.summary import read_children
+    from ..sim.fastpath import check_solver
     from ..sim.misalignment import parse_misalignment
-    from ..studies.sweep import sweep_children
+    from ..studies.population_sweep import make_gait, population_sweep, sweep_spec
 
     out = check_out(args.out)
     args.kept = _unchanged(out)
     levels = _assist_levels(args.assist)
-    sources: list = [s.strip() for s in args.subjects.split(",") if s.strip()]
+    check_solver(args.solver)
+    subjects = args.subjects
+    if subjects is None and not args.children and not args.population:
+        subjects = "girl8,boy10,boy12"
+    names = [s.strip() for s in (subjects or "").split(",") if s.strip()]
     valid = (*PUBLISHED_SETS, *PRESETS)
-    for name in sources:
+    for name in names:
         if name not in valid:
             raise ParameterError("subjects", name, f"names from {', '.join(valid)}")
-    if args.children:
-        sources += read_children(args.children)
+        _refuse_published_device(args, name)
+    device = _device(args)
+    sources: list = list(names)
+    listed = read_children(args.children) if args.children else []
+    sources += listed
+    population = parse_population(args.population) if args.population else None
+    unfit = []
+    if population is not None:
+        drawn, unfit = draw_population(population)
+        fits, unfit_device = fit_population(drawn, device=device)
+        unfit = sorted(unfit + unfit_device, key=lambda u: u.name)
+        sources += fits
     if not sources:
         raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
-    for source in sources:
-        _refuse_published_device(args, source)
-    device = _device(args)
-    _check_fits(sources, device, progress=sys.stderr.isatty() or len(sources) > 100)
+    _check_fits(names + listed, device, progress=sys.stderr.isatty() or len(listed) > 100)
+    # the window of every child is checked before any run (a normative stride is its own)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaRepairWarning)
+        notes: tuple[str, ...] = ()
+        for source in sources[:1] + sources[-1:]:
+            _, _, notes = _timing(args, make_gait(args.gait, parameter_set(source, device=device)))
+    misalignment = parse_misalignment(args.misalignment)
     kwargs = {
         "plant": args.plant,
         "braces": args.braces,
         "actuator": args.actuator,
-        "misalignment": parse_misalignment(args.misalignment),
+        "misalignment": misalignment,
+        "solver": args.solver,
     }
-    settles: dict[str, float] = {}
-    per_child: dict[str, dict] = {}
-    notes: tuple[str, ...] = ()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InertiaRepairWarning)
-        for source in sources:
-            label = source if isinstance(source, str) else source.name
-            child = parameter_set(source, device=device)
-            gait = _gait(args, child)  # a normative stride is each child's own
-            duration, settles[label], notes = _timing(args, gait)
-            walking = _walking(args, child, gait)
-            per_child[label] = {"gait": gait, "duration": duration, "walking": walking}
-    saved: list[str] = []
+    walking = None
+    if (
+        args.no_ground
+        or args.no_pelvis_orientation
+        or args.no_pelvis_acceleration
+        or (args.cop_model != "rockers")
+    ):
+        walking = {
+            "ground": not args.no_ground,
+            "pelvis_orientation": not args.no_pelvis_orientation,
+            "pelvis_acceleration": not args.no_pelvis_acceleration,
+            "cop_model": args.cop_model,
+        }
+    record = None if device is None else {"name": device.name, "sha256": device.source_sha256}
+    spec = sweep_spec(
+        subjects=names,
+        children=[asdict(c) for c in listed],
+        population=population.text() if population else None,
+        gait=args.gait,
+        device=record,
+        walking=walking,
+        assist=levels,
+        plant=args.plant,
+        braces=args.braces,
+        actuator=args.actuator,
+        misalignment=misalignment,
+        duration=args.duration,
+        settle=args.settle,
+        solver=args.solver,
+    )
+    children = [(s if isinstance(s, str) else s.name, s) for s in sources]
+    runs_csv = out / "runs.csv"
 
-    def save(spec, result, _seconds):
-        if args.save_runs:
-            result.save(out / "runs" / spec.name)
-            saved.append(spec.name)
-            args.kept = f"{len(saved)} finished runs kept under {out / 'runs'}; no summary written"
+    def kept(done: int, total: int) -> None:
+        args.kept = (
+            f"{done} of {total} runs done in {runs_csv}; the same command continues the sweep"
+        )
 
-    runs = sweep_children(
-        sources,
+    rows = population_sweep(
+        children,
         levels,
         kwargs,
+        (args.duration, args.settle),
+        out,
+        spec,
+        gait=args.gait,
         device=device,
-        per_child=per_child,
+        walking=walking,
+        unfit=unfit,
+        limits=device_limits(device if device is not None else _paper_device()),
         workers=args.workers,
         scheduler=args.scheduler,
         progress=sys.stderr.isatty(),
-        on_result=save,
+        plots=not args.no_plots,
+        on_progress=kept,
+        save_runs=out / "runs" if args.save_runs else None,
     )
     _warn(args, notes)
-    rows = [row for label in runs for row in summary_rows({label: runs[label]}, settles[label])]
-    write_summary(rows, out / "summary.csv")
-    if not args.no_plots:
-        plot_summary(rows, out / "summary.png")
-    for row in rows:
+    for level in levels:
+        mine = [r for r in rows if r["assist"] == level]
+        power = np.array([r["right.knee.peak_mechanical_power_w"] for r in mine])
+        torque = np.array([r["right.knee.peak_torque_nm"] for r in mine])
         print(
-            f"{row['child']:>12} C={row['assist']:<4g} knee power {row['peak_power_w.knee']:6.2f} W"
-            f"  child knee torque -{row['child_torque_max_reduction_pct.knee']:5.1f} %"
+            f"C={level:<4g} {len(mine)} runs  right knee peak power P50 "
+            f"{np.percentile(power, 50):6.2f} W, P95 {np.percentile(power, 95):6.2f} W; "
+            f"peak torque P50 {np.percentile(torque, 50):6.2f} N·m, "
+            f"P95 {np.percentile(torque, 95):6.2f} N·m"
         )
-    print(f"wrote {out / 'summary.csv'} ({len(rows)} rows)")
+    if population is not None:
+        print(
+            f"{len(unfit)} of {population.n} drawn children are outside the charts or the "
+            "device and not simulated (listed in summary.csv)"
+        )
+    print(f"wrote {runs_csv} ({len(rows)} rows) and {out / 'summary.csv'}")
     return 0
+
+
+def _paper_device():
+    from ..model.device import Device
+
+    return Device.paper()
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -1014,8 +1060,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--subjects",
-        default="girl8,boy10,boy12",
-        help="sets or presets (default girl8,boy10,boy12)",
+        default=None,
+        help="sets or presets (default girl8,boy10,boy12 without --children or --population)",
+    )
+    p.add_argument(
+        "--population",
+        default=None,
+        help='children drawn from the CDC 2000 charts, e.g. "age=8-12,n=1000,sex=both,seed=1"',
+    )
+    p.add_argument(
+        "--solver",
+        default="auto",
+        choices=("auto", "full", "fast"),
+        help="auto: rigid aligned braces by the lumped shortcut; full: the constrained plant",
     )
     p.add_argument("--children", help="a CSV of children: name,age,sex,height [m],mass [kg]")
     p.add_argument("--assist", default="0,0.3,0.6", help="assist fractions (default 0,0.3,0.6)")
@@ -1028,10 +1085,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--misalignment", default=None, help="joint=offset [m] pairs")
     _add_device_option(p)
-    _add_gait_option(p)
-    p.add_argument("--gait-units", choices=("auto", "deg", "rad"), default="auto")
-    p.add_argument("--gait-convention", choices=("dh", "clinical"), default="dh")
-    p.add_argument("--cycle", type=float, default=None, help="gait cycle duration [s]")
+    p.add_argument(
+        "--gait",
+        default="paper",
+        help="the gait every run walks: paper (default) or normative:SPEED (each child's stride)",
+    )
     p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
     p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
     _add_walking_options(p)
@@ -1039,7 +1097,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")
     p.add_argument("--save-runs", action="store_true", help="also save every run under runs/")
     p.add_argument("--no-plots", action="store_true")
-    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--out", required=True, help="output directory (a rerun continues a sweep)")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser(

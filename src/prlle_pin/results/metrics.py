@@ -173,6 +173,36 @@ def metrics_window(
     return settle, ()
 
 
+#: Strides simulated and strides in the metrics window for a normative gait.
+NORMATIVE_STRIDES = (12, 10)
+#: A run's duration [s] on the paper's gait (or a CSV's) when none is given.
+DEFAULT_DURATION = 30.0
+
+
+def run_timing(
+    gait, duration: float | None = None, settle: float | None = None
+) -> tuple[float, float, tuple[str, ...]]:
+    """A run's duration [s] and metrics window start [s], defaulted and checked.
+
+    The paper's gait (or a CSV's): 30 s, metrics after the first cycle; a normative gait:
+    twelve strides, metrics over the last ten. Every window must hold a whole cycle
+    (`metrics_window`); the third value is the warnings of a short window the user chose.
+
+    Args:
+        gait: The run's `GaitTrajectory`.
+        duration: The duration asked for [s], or None.
+        settle: The window start asked for [s], or None.
+    """
+    normative = str(getattr(gait, "source", "")).startswith("normative")
+    total, strides = NORMATIVE_STRIDES
+    period = gait.period
+    if duration is None:
+        duration = total * period if normative else DEFAULT_DURATION
+    default = max(period, duration - strides * period) if normative else None
+    start, notes = metrics_window(float(duration), period, settle, default=default)
+    return float(duration), start, notes
+
+
 def _per_joint(values: np.ndarray, joints: Sequence[str] = JOINTS) -> dict[str, float]:
     return {joint: float(values[JOINTS.index(joint)]) for joint in joints}
 

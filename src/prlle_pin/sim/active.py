@@ -49,10 +49,12 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
+from .fastpath import brace_wrenches_at, use_shortcut
 from .gait import as_gait
 from .integrate import rk4
 from .plant import BRACES, LumpedPlant, make_plant
 from .result import SimulationResult
+from .walking_loads import walking_requested
 
 ACTUATORS = ("ideal", "pid")
 #: Joints with a motor on each leg (the hip transverse joint is passive).
@@ -110,6 +112,7 @@ def simulate_active(
     transverse_stiffness: float | None = None,
     transverse_damping: float | None = None,
     time_constant: float | None = None,
+    solver: str = "auto",
     progress: bool = False,
     walking="auto",
 ) -> SimulationResult:
@@ -144,6 +147,10 @@ def simulate_active(
             device file keep their own springs.
         transverse_damping: Its damper [N·m·s/rad]; default the device's (0.5).
         time_constant: Overrides every actuator's torque-loop lag [s] (default the device's).
+        solver: ``"auto"`` (rigid braces with aligned axes and no walking loads integrate the
+            lumped legs and compute the brace wrenches at the logged samples afterwards, see
+            `fastpath`; the same motion to round-off), ``"full"`` (always the constrained
+            coupled plant) or ``"fast"`` (the shortcut, refused where it does not hold).
         progress: Show a progress bar.
         walking: The walking loads (`sim.walking_loads.WalkingLoads`); ``"auto"`` (default)
             turns them on for a normative gait only; None: none. The ground force acts on the
@@ -232,7 +239,8 @@ def simulate_active(
             spec.translational_damping,
             spec.rotational_damping,
         )
-    if plant == "coupled":
+    shortcut = use_shortcut(solver, plant, braces, offsets, loads=walking_requested(walking, gait))
+    if plant == "coupled" and not shortcut:
         target = make_plant(params, plant, braces, compliance, offsets)
         if braces == "compliant":
             dt = _step(dt, requested, target.max_stable_dt(), "these brace stiffnesses")
@@ -261,9 +269,14 @@ def simulate_active(
             raise ParameterError(name, value, "a non-negative number")
         values[transverse] = value
 
+    # on one chain (lumped plant or the shortcut) the child's state is the device's, so with the
+    # same gains the child's computed torque is the device's: computed once, bit for bit the same
+    one_call = coupled is None and child_ctc is device_ctc and np.array_equal(cx, ex)
+
     def f(q, v, s, j):
         qe, ve = q[ex], v[ex]
-        tau_ref = assist * device_ctc(qe, ve, qd[j], vd[j], ad[j])
+        tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
+        tau_ref = assist * tau_ctc
         tau_ref[idle] = 0.0
         tau_exo = -spring * qe - damper * ve
         tau_exo[motor] = 0.0
@@ -273,7 +286,10 @@ def simulate_active(
         else:
             tau_exo[motor] = bank.torque(s)
             sdot = bank.derivative(s, tau_ref[motor])
-        tau_child = child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j]) - tau_exo
+        if one_call:
+            tau_child = tau_ctc - tau_exo
+        else:
+            tau_child = child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j]) - tau_exo
         if coupled is None:
             a = sim.acceleration(q, v, tau_exo + tau_child)
         else:
@@ -332,11 +348,18 @@ def simulate_active(
         if coupled is not None:
             log.q_child[k], log.v_child[k] = q[cx], v[cx]
             log.wrenches[k] = coupled.brace_wrenches()
+        elif shortcut:
+            log.q_child[k], log.v_child[k] = q[cx], v[cx]
 
     q0 = np.zeros(model.nv)
     s0 = None if bank is None else np.zeros(bank.state_size)
-    label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if coupled is not None else "")
+    label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if plant == "coupled" else "")
     rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, progress=progress, desc=label)
+    if shortcut:
+        # the reflected rotor inertia per lumped column (N²J_m on the device's joints)
+        armature = {int(c): float(arm[c]) for c in np.flatnonzero(arm)} or None
+        log.wrenches[:] = brace_wrenches_at(params, idx, log, armature)
+    braced = coupled is not None or shortcut
     extra = None
     if loads is not None:
         for m in models:
@@ -348,7 +371,8 @@ def simulate_active(
         "parameter_set": params.name,
         "subject": asdict(params.subject) if params.subject else None,
         "plant": plant,
-        "braces": braces if coupled is not None else None,
+        "braces": braces if plant == "coupled" else None,
+        "solver": "lumped legs + brace wrenches at the logged samples" if shortcut else "plant",
         "compliance": asdict(coupled.compliance) if hasattr(coupled, "compliance") else None,
         "misalignment_m": offsets,
         "actuator": actuator,
@@ -373,4 +397,4 @@ def simulate_active(
     }
     if loads is not None:
         metadata["walking"] = loads.description()
-    return assemble_result(sim, log, (qd, vd, ad), metadata, coupled is not None, extra=extra)
+    return assemble_result(sim, log, (qd, vd, ad), metadata, braced, extra=extra)

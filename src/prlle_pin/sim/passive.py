@@ -28,10 +28,12 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
+from .fastpath import brace_wrenches_at, use_shortcut
 from .gait import as_gait
 from .integrate import rk4
 from .plant import LumpedPlant, make_plant
 from .result import SimulationResult
+from .walking_loads import walking_requested
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,7 @@ def simulate_passive(
     kp: float | np.ndarray = 25.0,
     kd: float | np.ndarray | None = None,
     disturbance: Disturbance | None = None,
+    solver: str = "auto",
     progress: bool = False,
     walking="auto",
 ) -> SimulationResult:
@@ -105,6 +108,9 @@ def simulate_passive(
         kp: Proportional gain(s) of the computed torque controller [1/s²].
         kd: Derivative gain(s) [1/s]; default 2√kp.
         disturbance: Optional torque disturbance (see `Disturbance`).
+        solver: ``"auto"`` (the coupled plant's run integrates the lumped legs and computes
+            the brace wrenches at the logged samples afterwards, see `fastpath`: the same
+            numbers to round-off), ``"full"`` (the constrained coupled plant) or ``"fast"``.
         progress: Show a progress bar.
         walking: The walking loads (`sim.walking_loads.WalkingLoads`: ground force, pelvis
             orientation and acceleration, in the plant and in the controller's reference);
@@ -144,7 +150,8 @@ def simulate_passive(
         dist[:, idx[5 * side_index : 5 * side_index + 5]] = disturbance.torque(grid)
 
     log = RunLog(n, nv)
-    target = sim if plant == "lumped" else make_plant(params, plant, "rigid")
+    shortcut = use_shortcut(solver, plant, "rigid", None, loads=walking_requested(walking, gait))
+    target = sim if plant == "lumped" or shortcut else make_plant(params, plant, "rigid")
     # exoskeleton joint j of the lumped model order lives at ex[j] of the plant's model
     ex, cx = joint_maps(idx, target)
     if np.any(arm) and target is not sim:
@@ -163,6 +170,8 @@ def simulate_passive(
         if target.coupled:
             log.q_child[k], log.v_child[k] = x[cx], xv[cx]
             log.wrenches[k] = target.brace_wrenches()
+        elif shortcut:
+            log.q_child[k], log.v_child[k] = x[cx], xv[cx]
 
     from .walking_loads import FootLoad, LoadGrid, ankle_ids, ground_series, resolve_walking
 
@@ -189,6 +198,9 @@ def simulate_passive(
     diverged = divergence_handler(target.index, target.child_index)
     rk4(f, q0, q0.copy(), None, n, dt, record, diverged, progress=progress, desc=f"passive/{plant}")
     log.tau_ref[:] = log.tau_exo
+    if shortcut:
+        armature = {int(c): float(arm[c]) for c in np.flatnonzero(arm)} or None
+        log.wrenches[:] = brace_wrenches_at(params, idx, log, armature)
     extra = None
     if loads is not None:
         for m in models:
@@ -199,6 +211,7 @@ def simulate_passive(
         "parameter_set": params.name,
         "subject": asdict(params.subject) if params.subject else None,
         "plant": plant,
+        "solver": "lumped legs + brace wrenches at the logged samples" if shortcut else "plant",
         "kp": ctc.kp.tolist(),
         "kd": ctc.kd.tolist(),
         "dt": dt,
@@ -214,4 +227,6 @@ def simulate_passive(
     }
     if loads is not None:
         metadata["walking"] = loads.description()
-    return assemble_result(sim, log, (qd, vd, ad), metadata, target.coupled, extra=extra)
+    return assemble_result(
+        sim, log, (qd, vd, ad), metadata, target.coupled or shortcut, extra=extra
+    )

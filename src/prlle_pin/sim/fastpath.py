@@ -1,0 +1,118 @@
+"""The rigid-brace shortcut: integrate the lumped plant, compute the brace wrenches afterwards.
+
+With aligned axes and rigid 6D welds the coupled plant's child and exoskeleton joints move as
+one: its motion is the lumped plant's (to 1e-15 rad, a test), so a run may integrate the lumped
+legs (ABA, nv = 10) instead of solving the constrained coupled system (nv = 20, six welds)
+four times per RK4 step. The brace wrenches are then computed at the logged samples only,
+as the minimum-norm wrenches that produce the logged motion (`brace_wrenches_at`). Tests, on
+every parameter set: the motion equals the full solver's to 1e-9 rad and the braces'
+generalised forces Jᵀw to 1e-6 of their peak; the individual split among the redundant welds
+agrees within the full solver's own round-off sensitivity. Misaligned axes and compliant braces
+are not covered: there the child's and the device's joints differ and the full solver runs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model.parameters import ModelParameters
+
+#: How a coupled run is solved: ``auto`` (the shortcut where it holds), ``full`` (always the
+#: constrained coupled plant), ``fast`` (the shortcut, refused where it does not hold).
+SOLVERS = ("auto", "full", "fast")
+
+
+def check_solver(solver: str) -> str:
+    """``solver`` if it is one of `SOLVERS`, else a ParameterError naming it."""
+    if solver not in SOLVERS:
+        raise ParameterError("solver", solver, f"one of {', '.join(SOLVERS)}")
+    return solver
+
+
+def use_shortcut(
+    solver: str, plant: str, braces: str, misalignment: dict | None, *, loads: bool = False
+) -> bool:
+    """Whether a run on ``plant`` with ``braces`` may integrate the lumped legs instead.
+
+    Not with walking loads (``loads``): the ground force on the foot plate and the moving
+    pelvis change the brace wrenches, which are then left to the full solver.
+
+    Raises:
+        ParameterError: ``solver="fast"`` where the shortcut does not hold.
+    """
+    check_solver(solver)
+    aligned = not any((misalignment or {}).values())
+    holds = plant == "coupled" and braces == "rigid" and aligned and not loads
+    if solver == "fast" and not holds:
+        raise ParameterError(
+            "solver",
+            solver,
+            "auto or full here: the shortcut needs the coupled plant, rigid braces, aligned "
+            "axes and no walking loads",
+        )
+    return holds and solver != "full"
+
+
+def brace_wrenches_at(
+    params: ModelParameters,
+    index: np.ndarray,
+    log,
+    armature: dict[int, float] | None = None,
+) -> np.ndarray:
+    """The rigid braces' minimum-norm wrenches at every logged row of a lumped-plant run.
+
+    At each row the braces' generalised force on the coupled model is fixed by the motion:
+    Jᵀ w = M q̈ + h − τ (one RNEA at the logged q, q̇, q̈ with both trees moving as the lumped
+    legs). The six welds over-determine the legs (J is 36 × 20 of rank 10), so w is chosen as
+    the minimum-norm solution (SI units), by the normal equations of the child's columns.
+    That is the split the full solver aims at: its proximal iterations (μ = 1e-9, 30
+    iterations) return it up to round-off amplified in J's null space (a 1e-15 rad change of
+    the state moves its wrenches by about 0.3 % of their peak, a test), while Jᵀ w agrees to
+    round-off.
+
+    Args:
+        params: The run's parameter set.
+        index: The lumped model's column of each (side, joint), SIDES × JOINTS order.
+        log: The run's `RunLog` (q, v, a, tau_exo and the child's q_child, v_child,
+            tau_child, in the lumped model's joint order).
+        armature: Reflected rotor inertia [kg·m²] per lumped column on the device's joints.
+
+    Returns:
+        Array (rows, 2, 3, 6) of (f [N], τ [N·m]) per side and brace, in the child's brace frame,
+        as `CoupledPlant.brace_wrenches` reports them.
+    """
+    import pinocchio as pin
+
+    from .braces import CoupledPlant
+    from .engine import joint_maps
+
+    plant = CoupledPlant(params)
+    model, data = plant.model, plant.model.createData()
+    ex, cx = joint_maps(index, plant)
+    for column, value in (armature or {}).items():
+        model.armature[ex[column]] += value
+    rows = len(log.q)
+    nv = model.nv
+    q, v, a, tau = (np.zeros((rows, nv)) for _ in range(4))
+    q[:, ex], q[:, cx] = log.q, log.q_child
+    v[:, ex], v[:, cx] = log.v, log.v_child
+    a[:, ex], a[:, cx] = log.a, log.a
+    tau[:, ex], tau[:, cx] = log.tau_exo, log.tau_child
+    cdatas = plant.constraint_data
+    generalised = np.empty((rows, nv))
+    jacobians = np.empty((rows, nv, 36))
+    for k in range(rows):
+        pin.computeJointJacobians(model, data, q[k])
+        for constraint, constraint_data in zip(plant.constraints, cdatas, strict=True):
+            constraint.calc(model, data, constraint_data)  # the welds' frames at this q
+        generalised[k] = pin.rnea(model, data, q[k], v[k], a[k]) - tau[k]
+        jacobians[k] = pin.getConstraintsJacobian(model, data, plant.constraints, cdatas).T
+    # With aligned axes J = [A, −A] on (child, device) columns, A (36 × 10) of full rank, and
+    # g_device = −g_child (the legs move as one): Jᵀ w = g is Aᵀ w = g_child, whose minimum-norm
+    # solution is w = A (AᵀA)⁻¹ g_child; all rows at once
+    child_t = jacobians[:, cx, :]  # Aᵀ, (rows, 10, 36)
+    normal = child_t @ child_t.transpose(0, 2, 1)
+    y = np.linalg.solve(normal, generalised[:, cx, None])
+    wrenches = (child_t.transpose(0, 2, 1) @ y)[..., 0]
+    return wrenches.reshape(rows, 2, 3, 6)
