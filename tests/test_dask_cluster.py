@@ -90,7 +90,7 @@ def test_cluster_results_equal_local_bit_for_bit(cluster, tmp_path):
     drawn, rejected = draw_population("age=8-12,n=5,seed=9")
     fits, unfit = fit_population(drawn)
     children = [(k.name, k) for k in fits]
-    args = ([0.0, 0.4], {"duration": 12.0}, 2.0)
+    args = ([0.0, 0.4], {}, (12.0, 2.0))  # levels, run keywords, (duration, settle)
     local = population_sweep(
         children, *args, tmp_path / "local", sweep_spec(x=1), unfit=unfit, plots=False
     )
