@@ -139,8 +139,8 @@ def _slice(out, size):
     rows = population_sweep(
         [(k.name, k) for k in fits],
         LEVELS,
-        {"duration": DURATION},
-        10.0,
+        {},
+        (DURATION, 10.0),  # --duration, --settle
         out,
         sweep_spec(population=SPEC, slice=size),
         unfit=unfit,
