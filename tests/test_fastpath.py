@@ -12,6 +12,7 @@ from prlle_pin.model.pinbuild import pinocchio_model
 from prlle_pin.model.urdf import KINDS, build_urdf, load_pinocchio
 from prlle_pin.naming import BRACE_NAMES, SIDES
 from prlle_pin.sim.active import simulate_active
+from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.passive import simulate_passive
 
 SETS = ("paper", "plle-sim", "girl8", "boy10", "boy12")
@@ -170,3 +171,20 @@ def test_full_solver_split_is_round_off_sensitive():
     w2 = plant.brace_wrenches().reshape(36)
     assert np.max(np.abs(w1 - w2)) > 1e-4 * np.max(np.abs(w1))
     assert np.max(np.abs(jac.T @ (w1 - w2))) < 1e-9 * np.max(np.abs(jac.T @ w1))
+
+
+def test_walking_shortcut_matches_the_full_solver():
+    """With walking loads (ground force, moving pelvis) the shortcut's motion is the full solver's to 1e-9 rad and Jᵀw to 1e-6 of peak."""
+    params = _params("boy10")
+    gait = GaitTrajectory.normative("free", params)
+    kwargs = {"gait": gait, "duration": 2.0 * gait.period}
+    full = simulate_active(params, 0.3, solver="full", **kwargs)
+    fast = simulate_active(params, 0.3, **kwargs)
+    assert full.metadata["solver"] == "plant" and fast.metadata["solver"] != "plant"
+    assert "walking" in fast.metadata
+    motion, generalised, split = _compare(params, full, fast)  # Jᵀw depends on the pose only
+    assert motion < 1e-9
+    assert generalised < 1e-6
+    assert split < 0.05
+    stance = np.max(np.abs(fast.series["right.grf.fz"]))
+    assert stance > 100.0  # the stance load is really there

@@ -54,7 +54,6 @@ from .gait import as_gait
 from .integrate import rk4
 from .plant import BRACES, LumpedPlant, make_plant
 from .result import SimulationResult
-from .walking_loads import walking_requested
 
 ACTUATORS = ("ideal", "pid")
 #: Joints with a motor on each leg (the hip transverse joint is passive).
@@ -239,7 +238,7 @@ def simulate_active(
             spec.translational_damping,
             spec.rotational_damping,
         )
-    shortcut = use_shortcut(solver, plant, braces, offsets, loads=walking_requested(walking, gait))
+    shortcut = use_shortcut(solver, plant, braces, offsets)
     if plant == "coupled" and not shortcut:
         target = make_plant(params, plant, braces, compliance, offsets)
         if braces == "compliant":
@@ -358,7 +357,8 @@ def simulate_active(
     if shortcut:
         # the reflected rotor inertia per lumped column (N²J_m on the device's joints)
         armature = {int(c): float(arm[c]) for c in np.flatnonzero(arm)} or None
-        log.wrenches[:] = brace_wrenches_at(params, idx, log, armature)
+        rows_gravity = None if loads is None else grid.gravity[::2]
+        log.wrenches[:] = brace_wrenches_at(params, idx, log, armature, rows_gravity)
     braced = coupled is not None or shortcut
     extra = None
     if loads is not None:

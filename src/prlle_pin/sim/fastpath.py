@@ -30,26 +30,25 @@ def check_solver(solver: str) -> str:
     return solver
 
 
-def use_shortcut(
-    solver: str, plant: str, braces: str, misalignment: dict | None, *, loads: bool = False
-) -> bool:
+def use_shortcut(solver: str, plant: str, braces: str, misalignment: dict | None) -> bool:
     """Whether a run on ``plant`` with ``braces`` may integrate the lumped legs instead.
 
-    Not with walking loads (``loads``): the ground force on the foot plate and the moving
-    pelvis change the brace wrenches, which are then left to the full solver.
+    Walking loads do not stop it: the ground force acts on the device's foot plate, outside
+    the child's tree, and the moving pelvis is an effective gravity that `brace_wrenches_at`
+    takes row by row.
 
     Raises:
         ParameterError: ``solver="fast"`` where the shortcut does not hold.
     """
     check_solver(solver)
     aligned = not any((misalignment or {}).values())
-    holds = plant == "coupled" and braces == "rigid" and aligned and not loads
+    holds = plant == "coupled" and braces == "rigid" and aligned
     if solver == "fast" and not holds:
         raise ParameterError(
             "solver",
             solver,
-            "auto or full here: the shortcut needs the coupled plant, rigid braces, aligned "
-            "axes and no walking loads",
+            "auto or full here: the shortcut needs the coupled plant, rigid braces and aligned "
+            "axes",
         )
     return holds and solver != "full"
 
@@ -59,6 +58,7 @@ def brace_wrenches_at(
     index: np.ndarray,
     log,
     armature: dict[int, float] | None = None,
+    gravity: np.ndarray | None = None,
 ) -> np.ndarray:
     """The rigid braces' minimum-norm wrenches at every logged row of a lumped-plant run.
 
@@ -77,6 +77,9 @@ def brace_wrenches_at(
         log: The run's `RunLog` (q, v, a, tau_exo and the child's q_child, v_child,
             tau_child, in the lumped model's joint order).
         armature: Reflected rotor inertia [kg·m²] per lumped column on the device's joints.
+        gravity: (rows, 3) effective gravity of each row [m/s²] (a walking run's moving
+            pelvis); None: the model's. Only the child's columns are solved for, so a ground
+            force on the device's foot plate needs no term here.
 
     Returns:
         Array (rows, 2, 3, 6) of (f [N], τ [N·m]) per side and brace, in the child's brace frame,
@@ -103,6 +106,8 @@ def brace_wrenches_at(
     generalised = np.empty((rows, nv))
     jacobians = np.empty((rows, nv, 36))
     for k in range(rows):
+        if gravity is not None:
+            model.gravity.linear = gravity[k]
         pin.computeJointJacobians(model, data, q[k])
         for constraint, constraint_data in zip(plant.constraints, cdatas, strict=True):
             constraint.calc(model, data, constraint_data)  # the welds' frames at this q

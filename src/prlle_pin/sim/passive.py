@@ -33,7 +33,6 @@ from .gait import as_gait
 from .integrate import rk4
 from .plant import LumpedPlant, make_plant
 from .result import SimulationResult
-from .walking_loads import walking_requested
 
 
 @dataclass(frozen=True)
@@ -150,7 +149,7 @@ def simulate_passive(
         dist[:, idx[5 * side_index : 5 * side_index + 5]] = disturbance.torque(grid)
 
     log = RunLog(n, nv)
-    shortcut = use_shortcut(solver, plant, "rigid", None, loads=walking_requested(walking, gait))
+    shortcut = use_shortcut(solver, plant, "rigid", None)
     target = sim if plant == "lumped" or shortcut else make_plant(params, plant, "rigid")
     # exoskeleton joint j of the lumped model order lives at ex[j] of the plant's model
     ex, cx = joint_maps(idx, target)
@@ -200,7 +199,8 @@ def simulate_passive(
     log.tau_ref[:] = log.tau_exo
     if shortcut:
         armature = {int(c): float(arm[c]) for c in np.flatnonzero(arm)} or None
-        log.wrenches[:] = brace_wrenches_at(params, idx, log, armature)
+        rows_gravity = None if loads is None else grid.gravity[::2]
+        log.wrenches[:] = brace_wrenches_at(params, idx, log, armature, rows_gravity)
     extra = None
     if loads is not None:
         for m in models:

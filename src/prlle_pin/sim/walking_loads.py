@@ -244,15 +244,6 @@ class FootLoad:
         return out
 
 
-def walking_requested(walking, gait) -> bool:
-    """Whether `resolve_walking` would give loads (cheap: builds nothing)."""
-    if walking is None or walking is False:
-        return False
-    if isinstance(walking, str):
-        return walking == "auto" and getattr(gait, "normative_speed", None) is not None
-    return True
-
-
 def resolve_walking(walking, params: ModelParameters, gait) -> WalkingLoads | None:
     """The loads of a run.
 
