@@ -11,8 +11,10 @@ one ABA for the plant per stage) over the same gait and duration. Then:
   ``PRLLE_BENCH_SLICE``, default 100 children; 6 when run once as a test) and its
   extrapolation to the whole sweep.
 
-The gait is the paper's (10-s cycle) over 30 s until the normative gaits land (issue 13); the
-shared machine's load enters every number, the ratios less so.
+The gait is free walking (``normative:free``, each child's own stride) with the normative
+defaults: twelve strides, metrics over the last ten, the walking loads on (ground force at the
+modelled centre of pressure, pelvis orientation and acceleration); the bare loop walks the same
+gait for the same time without the loads.
 """
 
 from __future__ import annotations
@@ -33,7 +35,10 @@ from prlle_pin.sim.active import simulate_active
 from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.plant import LumpedPlant
 
-DURATION, DT = 30.0, 0.01
+DT = 0.01
+GAIT = "normative:free"
+#: Strides of a run and of its metrics window (the normative defaults).
+STRIDES, WINDOW = 12, 10
 SPEC = "age=8-12,n=1000,sex=both,seed=1"
 LEVELS = (0.0, 0.3, 0.6)
 SLICE = int(os.environ.get("PRLLE_BENCH_SLICE", "100"))
@@ -43,12 +48,13 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     CHILDREN, UNFIT = fit_population(draw_population(SPEC)[0])
 CHILD = CHILDREN[0]
+CHILD_GAIT = GaitTrajectory.normative("free", parameter_set(CHILD))
+DURATION = STRIDES * CHILD_GAIT.period
 
 
 def _desired(index, n, dt):
     grid = np.arange(2 * n + 1) * dt / 2
-    gait = GaitTrajectory.paper()
-    parts = [gait.desired(grid, side) for side in ("right", "left")]
+    parts = [CHILD_GAIT.desired(grid, side) for side in ("right", "left")]
     out = []
     for i in range(3):
         x = np.empty((len(grid), 10))
@@ -109,7 +115,9 @@ def test_bare_rk4_loop(benchmark):
 def _one_run(solver):
     pinbuild._CACHE.clear()
     urdf_module._URDF_CACHE.clear()
-    return simulate_active(parameter_set(CHILD), 0.3, duration=DURATION, solver=solver)
+    params = parameter_set(CHILD)
+    gait = GaitTrajectory.normative("free", params)
+    return simulate_active(params, 0.3, gait=gait, duration=DURATION, solver=solver)
 
 
 @pytest.mark.benchmark(group="population-run")
@@ -140,9 +148,10 @@ def _slice(out, size):
         [(k.name, k) for k in fits],
         LEVELS,
         {},
-        (DURATION, 10.0),  # --duration, --settle
+        (None, None),  # the normative defaults, each child's own stride
         out,
-        sweep_spec(population=SPEC, slice=size),
+        sweep_spec(population=SPEC, slice=size, gait=GAIT),
+        gait=GAIT,
         unfit=unfit,
         workers=2,
     )

@@ -293,6 +293,24 @@ def ground_series(
             out[cop_column(s, a)] = np.full(n, np.nan)
     if not loads.ground:
         return out
+    # every time-only quantity at once; the kinematics row by row
+    t = np.arange(n) * dt
+    rot = loads.rotations(t)
+    for s in SIDES:
+        reaction = loads.reactions[s]
+        f = reaction.force(t)  # (n, 3) [N], world frame
+        for i, c in enumerate(GRF_COMPONENTS):
+            out[grf_column(s, c)] = np.asarray(f[:, i], dtype=float).copy()
+        cop = reaction.cop_in_foot(t)  # (n, 2): along the foot, below the ankle [m]
+        loaded = f[:, 2] > COP_MIN_LOAD * loads.mass * -loads.g[2]
+        jid = feet.ankles[s]
+        columns = [out[cop_column(s, a)] for a in COP_AXES]
+        for k in np.flatnonzero(loaded):
+            pin.forwardKinematics(feet.model, feet.data, q_log[k])
+            p = rot[k] @ feet.data.oMi[jid].act(feet.point(s, cop[k, 0], cop[k, 1]))
+            for i in range(3):
+                columns[i][k] = p[i]
+    return out
     for k in range(n):
         t = k * dt
         forces = loads.world_forces(t)
