@@ -307,14 +307,17 @@ def simulate_active(
         models = {id(m): m for m in (model, internal)}.values()
         nominal = np.array([0.0, 0.0, -params.gravity])
 
+        # on one chain every Jᵀf is the same vector (same kinematics, same q): computed once
+        one_chain = coupled is None and np.array_equal(cx, ex)
+
         def f(q, v, s, j):
             g = grid.gravity[j]
             for m in models:
                 m.gravity.linear = g
             qe, ve = q[ex], v[ex]
-            tau_ref = assist * (
-                device_ctc(qe, ve, qd[j], vd[j], ad[j]) - ctc_feet.generalized_at(qe, grid, j)
-            )
+            foot_e = ctc_feet.generalized_at(qe, grid, j)
+            tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
+            tau_ref = assist * (tau_ctc - foot_e)
             tau_ref[idle] = 0.0
             tau_exo = -spring * qe - damper * ve
             tau_exo[motor] = 0.0
@@ -324,13 +327,15 @@ def simulate_active(
             else:
                 tau_exo[motor] = bank.torque(s)
                 sdot = bank.derivative(s, tau_ref[motor])
-            qc = q[cx]
-            tau_child = (
-                child_ctc(qc, v[cx], qd[j], vd[j], ad[j])
-                - ctc_feet.generalized_at(qc, grid, j)
-                - tau_exo
-            )
-            extern = plant_feet.generalized_at(q, grid, j)
+            if one_chain:
+                foot_c = extern = foot_e
+                child = tau_ctc if one_call else child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j])
+            else:
+                qc = q[cx]
+                foot_c = ctc_feet.generalized_at(qc, grid, j)
+                extern = plant_feet.generalized_at(q, grid, j)
+                child = child_ctc(qc, v[cx], qd[j], vd[j], ad[j])
+            tau_child = child - foot_c - tau_exo
             if coupled is None:
                 a = sim.acceleration(q, v, tau_exo + tau_child + extern)
             else:
