@@ -24,8 +24,8 @@ import time
 import warnings
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from test_bench_simulate import bare_loop  # the one bare RK4 loop of the suite
 
 from prlle_pin.model import pinbuild
 from prlle_pin.model import urdf as urdf_module
@@ -61,29 +61,6 @@ def _desired(index, n, dt):
         x[:, index] = np.hstack([p[i] for p in parts])
         out.append(x)
     return out
-
-
-def bare_loop(model, data, qd, vd, ad, n, dt):
-    """RK4 with one RNEA (controller) and one ABA (plant) per stage, nothing else."""
-    q, v = np.zeros(model.nq), np.zeros(model.nv)
-    kp, kd = 25.0, 10.0
-
-    def f(q, v, j):
-        tau = pin.rnea(model, data, q, v, ad[j] + kd * (vd[j] - v) + kp * (qd[j] - q))
-        return pin.aba(model, data, q, v, tau)
-
-    for k in range(n):
-        j = 2 * k
-        a1 = f(q, v, j)
-        q2, v2 = q + 0.5 * dt * v, v + 0.5 * dt * a1
-        a2 = f(q2, v2, j + 1)
-        q3, v3 = q + 0.5 * dt * v2, v + 0.5 * dt * a2
-        a3 = f(q3, v3, j + 1)
-        q4, v4 = q + dt * v3, v + dt * a3
-        a4 = f(q4, v4, j + 2)
-        q = q + dt / 6 * (v + 2 * v2 + 2 * v3 + v4)
-        v = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-    return q
 
 
 def _mean(benchmark, key):

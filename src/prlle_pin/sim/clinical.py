@@ -44,17 +44,20 @@ def check_convention(convention: str) -> str:
     return convention
 
 
-def _rx(a: float) -> np.ndarray:
+def rot_x(a: float) -> np.ndarray:
+    """Rotation by ``a`` [rad] about x."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-def _ry(a: float) -> np.ndarray:
+def rot_y(a: float) -> np.ndarray:
+    """Rotation by ``a`` [rad] about y."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def _rz(a: float) -> np.ndarray:
+def rot_z(a: float) -> np.ndarray:
+    """Rotation by ``a`` [rad] about z."""
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -76,7 +79,7 @@ def clinical_thigh_rotation(
         −z on the left).
     """
     m = 1.0 if side == "right" else -1.0
-    return _ry(-flexion) @ _rx(m * adduction) @ _rz(m * internal_rotation)
+    return rot_y(-flexion) @ rot_x(m * adduction) @ rot_z(m * internal_rotation)
 
 
 def _hip_rotation(rows: tuple[DHRow, ...], q: np.ndarray) -> np.ndarray:

@@ -20,21 +20,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import normative as nd
-
-
-def _rx(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _ry(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rz(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+from .clinical import rot_x, rot_y, rot_z
 
 
 def pelvis_rotation(tilt: float, obliquity: float, rotation: float) -> np.ndarray:
@@ -45,7 +31,7 @@ def pelvis_rotation(tilt: float, obliquity: float, rotation: float) -> np.ndarra
         obliquity: Right side up [rad].
         rotation: Right side forward (internal rotation of the right hemi-pelvis) [rad].
     """
-    return _ry(tilt) @ _rx(-obliquity) @ _rz(rotation)
+    return rot_y(tilt) @ rot_x(-obliquity) @ rot_z(rotation)
 
 
 def zyx_angles(r: np.ndarray) -> np.ndarray:
@@ -90,7 +76,7 @@ class PelvisMotion:
     def rotation(self, t: float) -> np.ndarray:
         """The pelvis's rotation matrix at time t [s]."""
         z, y, x = self.euler(t)[0]
-        return _rz(z) @ _ry(y) @ _rx(x)
+        return rot_z(z) @ rot_y(y) @ rot_x(x)
 
 
 def base_gravity(forces: np.ndarray, mass: float, gravity: float = 9.81) -> np.ndarray:
