@@ -7,12 +7,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from prlle_pin.results.sizing import SIZING_QUANTITIES, actuator_sizing, run_device
 
 from prlle_pin import Device, parameter_set
 from prlle_pin.app.cli import main
 from prlle_pin.naming import ACTUATED_JOINTS, JOINTS, SIDES
 from prlle_pin.results.metrics import active_metrics
+from prlle_pin.results.sizing import SIZING_QUANTITIES, actuator_sizing, run_device
 from prlle_pin.sim.active import simulate_active
 from prlle_pin.sim.result import SimulationResult
 
