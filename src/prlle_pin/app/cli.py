@@ -532,6 +532,7 @@ def _check_fits(sources: list, device, progress: bool) -> None:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
+    from ..model.device import Device
     from ..model.population import draw_population, fit_population, parse_population
     from ..results.population import device_limits
     from ..results.summary import read_children
@@ -566,12 +567,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if not sources:
         raise ParameterError("subjects", args.subjects, "at least one set, preset or --children")
     _check_fits(names + listed, device, progress=sys.stderr.isatty() or len(listed) > 100)
-    # the window of every child is checked before any run (a normative stride is its own)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InertiaRepairWarning)
-        notes: tuple[str, ...] = ()
-        for source in sources[:1] + sources[-1:]:
-            _, _, notes = _timing(args, make_gait(args.gait, parameter_set(source, device=device)))
+    notes: tuple[str, ...] = ()
+    if args.duration is not None or args.settle is not None:
+        # numbers the user chose are checked against every child's own stride before any run
+        # (the defaults hold whole strides by construction)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InertiaRepairWarning)
+            for source in sources:
+                child = parameter_set(source, device=device)
+                _, _, notes = _timing(args, make_gait(args.gait, child))
     misalignment = parse_misalignment(args.misalignment)
     kwargs = {
         "plant": args.plant,
@@ -629,7 +633,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         device=device,
         walking=walking,
         unfit=unfit,
-        limits=device_limits(device if device is not None else _paper_device()),
+        limits=device_limits(device if device is not None else Device.paper()),
         workers=args.workers,
         scheduler=args.scheduler,
         progress=sys.stderr.isatty(),
@@ -655,12 +659,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
     print(f"wrote {runs_csv} ({len(rows)} rows) and {out / 'summary.csv'}")
     return 0
-
-
-def _paper_device():
-    from ..model.device import Device
-
-    return Device.paper()
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -859,7 +857,6 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 _DURATION_HELP = "simulated time [s] (default 30; a normative gait: twelve strides)"
-_SETTLE_HELP = "metrics use t ≥ settle [s] (default 10; a normative gait: the last ten strides)"
 
 
 def _add_gait_option(p: argparse.ArgumentParser) -> None:
@@ -930,8 +927,8 @@ def _add_run_options(p: argparse.ArgumentParser, dt_default: float | None, dt_he
 
 
 SETTLE_HELP = (
-    "metrics use t ≥ settle [s] (default: after the first gait cycle; the window must hold "
-    "a whole cycle)"
+    "metrics use t ≥ settle [s] (default: after the first gait cycle; a normative gait: the "
+    "last ten strides; the window must hold a whole cycle)"
 )
 #: Options that take comma-separated numbers, which may start with a minus sign.
 LIST_OPTIONS = ("--q", "--v", "--a", "--assist", "--misalignment")
@@ -1052,7 +1049,7 @@ def build_parser() -> argparse.ArgumentParser:
             help=f"compliant braces [{unit}]; overrides the device's (the paper's: {default:g})",
         )
     _add_run_options(p, dt_default=None, dt_help="RK4 step [s] (default 0.01, shorter if needed)")
-    p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
+    p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
     p.set_defaults(func=_cmd_simulate_active)
 
     p = sub.add_parser(
@@ -1091,7 +1088,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the gait every run walks: paper (default) or normative:SPEED (each child's stride)",
     )
     p.add_argument("--duration", type=float, default=None, help=_DURATION_HELP)
-    p.add_argument("--settle", type=float, default=None, help=_SETTLE_HELP)
+    p.add_argument("--settle", type=float, default=None, help=SETTLE_HELP)
     _add_walking_options(p)
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--scheduler", default=None, help="dask (a local cluster) or tcp://host:port")

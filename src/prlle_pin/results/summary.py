@@ -1,19 +1,13 @@
-"""Sweep summaries: children × assist levels → one table row each, and a plot against assist."""
+"""Children for a sweep from a CSV file (name, age, sex, height, mass), checked row by row."""
 
 from __future__ import annotations
 
 import csv
-import io
-import math
-from collections.abc import Sequence
 from pathlib import Path
 
-from .._io import safe_name, save_figure, write_file
+from .._io import safe_name
 from ..errors import ParameterError
 from ..model.anthropometry import SEXES, Subject
-from ..naming import ACTUATED_JOINTS, BRACE_NAMES
-from ..sim.result import SimulationResult
-from .metrics import assist_comparison, level_key, peak_actuator_power, peak_brace_forces
 
 CHILD_COLUMNS = ("name", "age", "sex", "height", "mass")
 
@@ -87,85 +81,3 @@ def read_children(path: str | Path) -> list[Subject]:
     if not children:
         raise ParameterError("children CSV", str(source), "at least one child")
     return children
-
-
-def summary_rows(
-    runs: dict[str, Sequence[SimulationResult]], settle: float, side: str = "right"
-) -> list[dict]:
-    """One row per child and assist level: powers, brace forces, the child's reductions.
-
-    Args:
-        runs: Child name → its runs at increasing assist levels (the first is the reference).
-        settle: Metrics use t ≥ settle [s].
-        side: The leg reported.
-    """
-    rows = []
-    for name, results in runs.items():
-        comparison = assist_comparison(list(results), settle)
-        for result in results:
-            level = result.metadata["assist"]
-            key = level_key(level)
-            row = {"child": name, "assist": level}
-            subject = result.metadata.get("subject") or {}
-            for field in ("age", "sex", "height", "mass"):
-                row[field] = subject.get(field, "")
-            power = peak_actuator_power(result, settle)[side]
-            for joint in ACTUATED_JOINTS:
-                row[f"peak_power_w.{joint}"] = power[joint]
-            forces = peak_brace_forces(result, settle)[side]
-            for brace in BRACE_NAMES:
-                row[f"peak_brace_force_n.{brace}"] = forces[brace]
-            for joint in ACTUATED_JOINTS:
-                row[f"child_torque_max_reduction_pct.{joint}"] = (
-                    comparison.child_torque_max_reduction_pct[key][side][joint]
-                )
-                row[f"child_torque_rms_reduction_nm.{joint}"] = (
-                    comparison.child_torque_rms_reduction_nm[key][side][joint]
-                )
-            rows.append(row)
-    return rows
-
-
-def write_summary(rows: list[dict], path: str | Path) -> Path:
-    """Write the rows as CSV, atomically."""
-    if not rows:
-        raise ParameterError("rows", rows, "at least one run")
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow(
-            {
-                k: ("" if isinstance(v, float) and not math.isfinite(v) else v)
-                for k, v in row.items()
-            }
-        )
-    return write_file(path, buffer.getvalue())
-
-
-def plot_summary(rows: list[dict], path: str | Path) -> Path:
-    """Peak knee power, peak shank-brace force and the knee's torque reduction against assist."""
-    from .plots import subplots
-
-    fig, axes = subplots(1, 3, figsize=(14, 3.8))
-    for child in dict.fromkeys(r["child"] for r in rows):
-        mine = [r for r in rows if r["child"] == child]
-        assist = [100 * r["assist"] for r in mine]
-        axes[0].plot(assist, [r["peak_power_w.knee"] for r in mine], "o-", label=child)
-        forces = [r["peak_brace_force_n.shank"] for r in mine]
-        axes[1].plot(assist, [f if f is not None else float("nan") for f in forces], "o-")
-        axes[2].plot(assist, [r["child_torque_max_reduction_pct.knee"] for r in mine], "o-")
-    for ax, title in zip(
-        axes,
-        (
-            "peak knee actuator power [W]",
-            "peak shank-brace force [N]",
-            "child knee torque drop [%]",
-        ),
-        strict=True,
-    ):
-        ax.set_title(title, fontsize=9)
-        ax.set_xlabel("assist [%]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    return save_figure(fig, Path(path))

@@ -272,19 +272,22 @@ def simulate_active(
     # same gains the child's computed torque is the device's: computed once, bit for bit the same
     one_call = coupled is None and child_ctc is device_ctc and np.array_equal(cx, ex)
 
+    def drive(qe, ve, tau_ref, s):
+        """τ_exo [N·m] of the motors and passive springs, and the drives' state derivative."""
+        tau_exo = -spring * qe - damper * ve
+        tau_exo[motor] = 0.0
+        if bank is None:
+            tau_exo[motor] = tau_ref[motor]
+            return tau_exo, None
+        tau_exo[motor] = bank.torque(s)
+        return tau_exo, bank.derivative(s, tau_ref[motor])
+
     def f(q, v, s, j):
         qe, ve = q[ex], v[ex]
         tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
         tau_ref = assist * tau_ctc
         tau_ref[idle] = 0.0
-        tau_exo = -spring * qe - damper * ve
-        tau_exo[motor] = 0.0
-        if bank is None:
-            tau_exo[motor] = tau_ref[motor]
-            sdot = None
-        else:
-            tau_exo[motor] = bank.torque(s)
-            sdot = bank.derivative(s, tau_ref[motor])
+        tau_exo, sdot = drive(qe, ve, tau_ref, s)
         if one_call:
             tau_child = tau_ctc - tau_exo
         else:
@@ -319,14 +322,7 @@ def simulate_active(
             tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
             tau_ref = assist * (tau_ctc - foot_e)
             tau_ref[idle] = 0.0
-            tau_exo = -spring * qe - damper * ve
-            tau_exo[motor] = 0.0
-            if bank is None:
-                tau_exo[motor] = tau_ref[motor]
-                sdot = None
-            else:
-                tau_exo[motor] = bank.torque(s)
-                sdot = bank.derivative(s, tau_ref[motor])
+            tau_exo, sdot = drive(qe, ve, tau_ref, s)
             if one_chain:
                 foot_c = extern = foot_e
                 child = tau_ctc if one_call else child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j])

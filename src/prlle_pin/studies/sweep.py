@@ -13,7 +13,7 @@ from __future__ import annotations
 import signal
 import time
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
@@ -169,43 +169,3 @@ def _run_dask(specs, workers: int, scheduler: str, finished, func: Callable = ru
             cluster.close()
         if cluster is not None:
             cluster.close()
-
-
-def sweep_children(
-    sources: Sequence[str | Subject],
-    levels: Sequence[float],
-    kwargs: dict,
-    device: Device | None = None,
-    per_child: Mapping[str, dict] | None = None,
-    **run_options,
-) -> dict[str, list[SimulationResult]]:
-    """Active runs of every child at every assist level: child name → runs in level order.
-
-    Args:
-        sources: Parameter-set names or `Subject`s (names must be unique).
-        levels: Assist fractions C.
-        kwargs: Keyword arguments of `simulate_active` for every run.
-        device: The exoskeleton of every child (None: the paper's).
-        per_child: Child name → keyword arguments of that child's runs only (e.g. a gait
-            whose stride is the child's own), over ``kwargs``.
-        run_options: Passed to `run_specs` (workers, scheduler, progress, on_result).
-    """
-    from ..results.metrics import level_key
-
-    labels = [s if isinstance(s, str) else s.name for s in sources]
-    if len(set(labels)) != len(labels):
-        raise ParameterError("children", labels, "unique names")
-    specs = [
-        RunSpec(
-            f"{label}-C{level_key(c)}",
-            "active",
-            source,
-            {"assist": c, **kwargs, **(per_child or {}).get(label, {})},
-            device,
-        )
-        for label, source in zip(labels, sources, strict=True)
-        for c in levels
-    ]
-    outcomes = run_specs(specs, **run_options)
-    n = len(levels)
-    return {label: [outcomes[i * n + k][0] for k in range(n)] for i, label in enumerate(labels)}
