@@ -1,12 +1,14 @@
 """The rigid-brace shortcut (lumped legs + brace wrenches afterwards) against the full solver."""
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from prlle_pin.errors import InertiaRepairWarning, ParameterError
+from prlle_pin.model.device import Device
 from prlle_pin.model.parameters import parameter_set
 from prlle_pin.model.pinbuild import pinocchio_model
 from prlle_pin.model.urdf import KINDS, build_urdf, load_pinocchio
@@ -188,3 +190,37 @@ def test_walking_shortcut_matches_the_full_solver():
     assert split < 0.05
     stance = np.max(np.abs(fast.series["right.grf.fz"]))
     assert stance > 100.0  # the stance load is really there
+
+
+def _max_relative(a, b):
+    """Largest |a − b| of two runs' series relative to each series' peak (1 N·m floor)."""
+    worst = 0.0
+    for column in a.series.columns if hasattr(a.series, "columns") else a.series:
+        x, y = np.asarray(a.series[column], dtype=float), np.asarray(b.series[column], dtype=float)
+        if column.endswith(("cop.x", "cop.y", "cop.z")):
+            assert np.array_equal(np.isnan(x), np.isnan(y))
+            x, y = np.nan_to_num(x), np.nan_to_num(y)
+        worst = max(worst, float(np.max(np.abs(x - y)) / max(1.0, float(np.max(np.abs(x))))))
+    return worst
+
+
+@pytest.mark.parametrize("name", ("plle-sim", "girl8"))
+def test_closed_loop_equals_integrating_the_plant(name):
+    """On the lumped plant with walking loads, rotors and the child's own gains, integrating the computed-torque closed loop gives every logged column of integrating the plant's ABA to 1e-9."""
+    device = Device.from_file(
+        Path(__file__).resolve().parents[1] / "src/prlle_pin/data/devices/example_maxon.toml"
+    )
+    params = _params(name) if name != "girl8" else parameter_set("girl8", device=device)
+    gait = GaitTrajectory.normative("free", params)
+    kwargs = {"gait": gait, "duration": 2.0 * gait.period, "plant": "lumped", "child_kp": 36.0}
+    plant = simulate_active(params, 0.6, solver="full", **kwargs)
+    closed = simulate_active(params, 0.6, **kwargs)
+    assert plant.metadata["motion"] == "plant" and closed.metadata["motion"] == "closed loop"
+    assert np.max(np.abs(plant.series["right.grf.fz"])) > 100.0  # stance is loaded
+    assert _max_relative(plant, closed) < 1e-9
+
+
+def test_closed_loop_is_not_used_with_actuator_dynamics():
+    """With the PID actuator model (a drive state the loop integrates) the plant's dynamics are integrated."""
+    run = simulate_active("boy10", 0.3, actuator="pid", plant="lumped", duration=2.0, dt=0.001)
+    assert run.metadata["motion"] == "plant"

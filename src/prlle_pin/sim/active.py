@@ -49,7 +49,7 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
-from .fastpath import brace_wrenches_at, use_shortcut
+from .fastpath import brace_wrenches_at, use_closed_loop, use_shortcut
 from .gait import as_gait
 from .integrate import rk4
 from .plant import BRACES, LumpedPlant, make_plant
@@ -146,10 +146,12 @@ def simulate_active(
             device file keep their own springs.
         transverse_damping: Its damper [N·m·s/rad]; default the device's (0.5).
         time_constant: Overrides every actuator's torque-loop lag [s] (default the device's).
-        solver: ``"auto"`` (rigid braces with aligned axes and no walking loads integrate the
-            lumped legs and compute the brace wrenches at the logged samples afterwards, see
-            `fastpath`; the same motion to round-off), ``"full"`` (always the constrained
-            coupled plant) or ``"fast"`` (the shortcut, refused where it does not hold).
+        solver: ``"auto"`` (rigid braces with aligned axes integrate the lumped legs and
+            compute the brace wrenches at the logged samples afterwards; on one chain with ideal
+            drives RK4 integrates the computed-torque closed loop and evaluates the dynamics at
+            the logged rows, see `fastpath`; the same motion to round-off), ``"full"`` (always
+            the plant's dynamics at every RK4 stage, the constrained coupled plant for
+            ``plant="coupled"``) or ``"fast"`` (the shortcut, refused where it does not hold).
         progress: Show a progress bar.
         walking: The walking loads (`sim.walking_loads.WalkingLoads`); ``"auto"`` (default)
             turns them on for a normative gait only; None: none. The ground force acts on the
@@ -354,7 +356,24 @@ def simulate_active(
     q0 = np.zeros(model.nv)
     s0 = None if bank is None else np.zeros(bank.state_size)
     label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if plant == "coupled" else "")
-    rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, progress=progress, desc=label)
+    bar = {"progress": progress, "desc": label}
+    closed = use_closed_loop(solver, coupled is None and np.array_equal(cx, ex), bank is None)
+    if closed:
+        # one chain, ideal drives, the plant's own model in the child's controller: the plant's
+        # acceleration is the child's commanded one, so RK4 integrates that and the whole f
+        # (torques, ground forces, the plant's ABA) runs once per logged row, not four times
+        kp_c, kd_c = child_ctc.kp, child_ctc.kd
+
+        def commanded(q, v, _s, j):
+            return ad[j] + kd_c * (vd[j] - v) + kp_c * (qd[j] - q), None, None
+
+        def record_closed(k, q, v, s, _a, _out):
+            a, _sdot, out = f(q, v, s, 2 * k)
+            record(k, q, v, s, a, out)
+
+        rk4(commanded, q0, q0.copy(), s0, n, dt, record_closed, diverged, **bar)
+    else:
+        rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, **bar)
     if shortcut:
         # the reflected rotor inertia per lumped column (N²J_m on the device's joints)
         armature = {int(c): float(arm[c]) for c in np.flatnonzero(arm)} or None
@@ -374,6 +393,7 @@ def simulate_active(
         "plant": plant,
         "braces": braces if plant == "coupled" else None,
         "solver": "lumped legs + brace wrenches at the logged samples" if shortcut else "plant",
+        "motion": "closed loop" if closed else "plant",
         "compliance": asdict(coupled.compliance) if hasattr(coupled, "compliance") else None,
         "misalignment_m": offsets,
         "actuator": actuator,

@@ -53,6 +53,22 @@ def use_shortcut(solver: str, plant: str, braces: str, misalignment: dict | None
     return holds and solver != "full"
 
 
+def use_closed_loop(solver: str, one_chain: bool, ideal: bool) -> bool:
+    """Whether a run may integrate its closed loop instead of the plant's dynamics.
+
+    On one chain (the lumped plant, or the rigid-brace shortcut) with ideal drives, the child's
+    computed torque τ_child = τ_CTC − Jᵀf − τ_exo completes whatever the device delivers, so the
+    chain receives exactly the child's computed torque on the plant's own model, and the plant's
+    acceleration ABA(q, q̇, RNEA(q, q̇, q̈_cmd)) is the commanded q̈_cmd = q̈_d + K_d ė + K_p e:
+    computed torque linearises the loop exactly. RK4 then integrates q̈_cmd, and the run's
+    torques, ground forces and the plant's ABA are evaluated once per logged row instead of at
+    the four stages of every step. The motion agrees with the plant's integration to round-off
+    (a test, on the lumped and the coupled plant, every parameter set); ``solver="full"``, actuator
+    dynamics and two-tree plants integrate the dynamics.
+    """
+    return check_solver(solver) != "full" and one_chain and ideal
+
+
 def brace_wrenches_at(
     params: ModelParameters,
     index: np.ndarray,

@@ -162,6 +162,30 @@ def _positive(name: str, value: float) -> float:
     return x
 
 
+_HIP_CACHE: dict[tuple[str, tuple[int, ...], bytes], np.ndarray] = {}
+
+
+def _clinical_to_dh(side: str, clinical: np.ndarray) -> np.ndarray:
+    """`sim.clinical.clinical_to_dh` on the device's D–H rows, cached by value (read-only).
+
+    The hip's rotation solve depends only on the angles and the D–H table (the same for every
+    child), so a population's normative gaits share one conversion per speed class.
+    """
+    key = (side, clinical.shape, clinical.tobytes())
+    out = _HIP_CACHE.get(key)
+    if out is None:
+        from ..model.device import dh_table
+        from .clinical import clinical_to_dh
+
+        rows = {s: dh_table(s, (0.0,) * len(JOINTS)) for s in SIDES}
+        out = clinical_to_dh(rows, side, clinical)
+        out.flags.writeable = False
+        if len(_HIP_CACHE) >= 64:
+            _HIP_CACHE.clear()
+        _HIP_CACHE[key] = out
+    return out
+
+
 def _check_side(side: str) -> str:
     if side not in SIDES:
         raise ParameterError("side", side, f"one of {', '.join(map(repr, SIDES))}")
@@ -460,11 +484,9 @@ class GaitTrajectory:
         fail: Callable[..., None],
     ) -> GaitTrajectory:
         """Both legs' clinical samples [rad] over one cycle → D–H angles → periodic splines."""
-        from ..model.device import dh_table
-        from .clinical import clinical_to_dh
-
-        rows = {s: dh_table(s, (0.0,) * len(JOINTS)) for s in SIDES}
-        legs = {s: clinical_to_dh(rows, s, q) for s, q in clinical.items()}
+        legs = {
+            s: _clinical_to_dh(s, np.ascontiguousarray(q, dtype=float)) for s, q in clinical.items()
+        }
         return cls._build(
             t,
             legs,
