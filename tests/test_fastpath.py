@@ -224,3 +224,36 @@ def test_closed_loop_is_not_used_with_actuator_dynamics():
     """With the PID actuator model (a drive state the loop integrates) the plant's dynamics are integrated."""
     run = simulate_active("boy10", 0.3, actuator="pid", plant="lumped", duration=2.0, dt=0.001)
     assert run.metadata["motion"] == "plant"
+
+
+def _clear_memos():
+    from prlle_pin.sim import active, fastpath, walking_loads
+
+    for memo in (active.ROWS, fastpath._GEOMETRY, walking_loads._SERIES):
+        memo.clear()
+
+
+def test_levels_sharing_a_motion_equal_runs_computed_alone():
+    """A walking run whose closed-loop motion, brace geometry and ground columns come from another assist level's run equals the same run computed alone, bit for bit."""
+    from prlle_pin.sim.walking_loads import WalkingLoads
+
+    params = _params("boy12")
+    gait = GaitTrajectory.normative("free", params)
+    loads = WalkingLoads(params, gait)
+    kwargs = {"gait": gait, "duration": 2.0 * gait.period, "walking": loads}
+    _clear_memos()
+    alone = simulate_active(params, 0.6, **kwargs)
+    _clear_memos()
+    simulate_active(params, 0.0, **kwargs)
+    shared = simulate_active(params, 0.6, **kwargs)
+    assert alone.metadata["motion"] == "closed loop"
+    assert list(alone.series) == list(shared.series)
+    for column in alone.series:
+        assert np.array_equal(
+            np.asarray(alone.series[column]), np.asarray(shared.series[column]), equal_nan=True
+        ), column
+    # and the levels really differ where the assist matters
+    other = simulate_active(params, 0.0, **kwargs)
+    assert not np.array_equal(
+        other.series["right.knee.tau_exo"], shared.series["right.knee.tau_exo"]
+    )

@@ -61,3 +61,37 @@ def value_key(obj: Any) -> Any:
     if isinstance(obj, float):
         return ("float", obj.hex())
     return obj
+
+
+class Memo:
+    """A small first-in-first-out memo keyed by value and tied to an owner by identity.
+
+    The owner (e.g. an immutable parameter set) is held by the entry, so its identity cannot be
+    reused while the entry lives; values are frozen (read-only arrays) as they are stored.
+
+    Args:
+        size: Entries kept.
+    """
+
+    def __init__(self, size: int = 4) -> None:
+        self.size = size
+        self._data: dict[Any, tuple[Any, Any]] = {}
+
+    def get(self, key: Any, owner: Any) -> Any:
+        """The value stored under ``key`` for ``owner``, or None."""
+        entry = self._data.get(value_key(key))
+        return entry[1] if entry is not None and entry[0] is owner else None
+
+    def put(self, key: Any, owner: Any, value: Any) -> Any:
+        """Store ``value`` (its arrays made read-only) and return it."""
+        for item in value if isinstance(value, tuple) else (value,):
+            if isinstance(item, np.ndarray):
+                item.flags.writeable = False
+        if len(self._data) >= self.size:
+            self._data.pop(next(iter(self._data)))
+        self._data[value_key(key)] = (owner, value)
+        return value
+
+    def clear(self) -> None:
+        """Forget every entry."""
+        self._data.clear()

@@ -26,6 +26,7 @@ from dataclasses import asdict
 import numpy as np
 import pinocchio as pin
 
+from .._frozen import Memo
 from .._version import __version__
 from ..errors import ParameterError
 from ..model.anthropometry import Subject
@@ -56,6 +57,8 @@ from .plant import BRACES, LumpedPlant, make_plant
 from .result import SimulationResult
 
 ACTUATORS = ("ideal", "pid")
+#: Closed-loop motions and their assist-free torques, shared by the assist levels of one run.
+ROWS = Memo(4)
 #: Joints with a motor on each leg (the hip transverse joint is passive).
 ACTUATED = ACTUATED_JOINTS
 
@@ -272,39 +275,13 @@ def simulate_active(
 
     # on one chain (lumped plant or the shortcut) the child's state is the device's, so with the
     # same gains the child's computed torque is the device's: computed once, bit for bit the same
-    one_call = coupled is None and child_ctc is device_ctc and np.array_equal(cx, ex)
-
-    def drive(qe, ve, tau_ref, s):
-        """τ_exo [N·m] of the motors and passive springs, and the drives' state derivative."""
-        tau_exo = -spring * qe - damper * ve
-        tau_exo[motor] = 0.0
-        if bank is None:
-            tau_exo[motor] = tau_ref[motor]
-            return tau_exo, None
-        tau_exo[motor] = bank.torque(s)
-        return tau_exo, bank.derivative(s, tau_ref[motor])
-
-    def f(q, v, s, j):
-        qe, ve = q[ex], v[ex]
-        tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
-        tau_ref = assist * tau_ctc
-        tau_ref[idle] = 0.0
-        tau_exo, sdot = drive(qe, ve, tau_ref, s)
-        if one_call:
-            tau_child = tau_ctc - tau_exo
-        else:
-            tau_child = child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j]) - tau_exo
-        if coupled is None:
-            a = sim.acceleration(q, v, tau_exo + tau_child)
-        else:
-            tau_full[ex] = tau_exo
-            tau_full[cx] = tau_child
-            a = coupled.acceleration(q, v, tau_full)
-        return a, sdot, (tau_exo, tau_child, tau_ref)
+    one_chain = coupled is None and np.array_equal(cx, ex)
+    one_call = one_chain and child_ctc is device_ctc
 
     from .walking_loads import FootLoad, LoadGrid, ankle_ids, ground_series, resolve_walking
 
     loads = resolve_walking(walking, params, gait)
+    zero = np.zeros(nv)
     if loads is not None:
         plant_feet = FootLoad(model, ankle_ids(model, "exo" if coupled is not None else "lumped"))
         ctc_feet = FootLoad(internal, ankle_ids(internal, "lumped"))
@@ -312,35 +289,57 @@ def simulate_active(
         models = {id(m): m for m in (model, internal)}.values()
         nominal = np.array([0.0, 0.0, -params.gravity])
 
-        # on one chain every Jᵀf is the same vector (same kinematics, same q): computed once
-        one_chain = coupled is None and np.array_equal(cx, ex)
+    def terms(q, v, j):
+        """The assist-free torques [N·m] at half-step j.
 
-        def f(q, v, s, j):
-            g = grid.gravity[j]
+        τ_CTC, the child's computed torque, and the ground's Jᵀf on the device's model, the
+        child's model and the plant.
+        """
+        if loads is not None:
             for m in models:
-                m.gravity.linear = g
-            qe, ve = q[ex], v[ex]
-            foot_e = ctc_feet.generalized_at(qe, grid, j)
-            tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
-            tau_ref = assist * (tau_ctc - foot_e)
-            tau_ref[idle] = 0.0
-            tau_exo, sdot = drive(qe, ve, tau_ref, s)
-            if one_chain:
-                foot_c = extern = foot_e
-                child = tau_ctc if one_call else child_ctc(q[cx], v[cx], qd[j], vd[j], ad[j])
-            else:
-                qc = q[cx]
-                foot_c = ctc_feet.generalized_at(qc, grid, j)
-                extern = plant_feet.generalized_at(q, grid, j)
-                child = child_ctc(qc, v[cx], qd[j], vd[j], ad[j])
-            tau_child = child - foot_c - tau_exo
-            if coupled is None:
-                a = sim.acceleration(q, v, tau_exo + tau_child + extern)
-            else:
-                tau_full[ex] = tau_exo
-                tau_full[cx] = tau_child
-                a = coupled.acceleration(q, v, tau_full + extern)
-            return a, sdot, (tau_exo, tau_child, tau_ref)
+                m.gravity.linear = grid.gravity[j]
+        qe, ve = q[ex], v[ex]
+        tau_ctc = device_ctc(qe, ve, qd[j], vd[j], ad[j])
+        foot_e = zero if loads is None else ctc_feet.generalized_at(qe, grid, j)
+        if one_chain:  # every Jᵀf is the same vector (same kinematics, same q)
+            child = tau_ctc if one_call else child_ctc(qe, ve, qd[j], vd[j], ad[j])
+            return tau_ctc, child, foot_e, foot_e, foot_e
+        qc = q[cx]
+        child = child_ctc(qc, v[cx], qd[j], vd[j], ad[j])
+        if loads is None:
+            return tau_ctc, child, zero, zero, np.zeros(model.nv)
+        foot_c = ctc_feet.generalized_at(qc, grid, j)
+        return tau_ctc, child, foot_e, foot_c, plant_feet.generalized_at(q, grid, j)
+
+    def split(tau_ctc, child, foot_e, foot_c, qe, ve, s):
+        """τ_exo, τ_child, τ_ref [N·m] (rows or one vector) and the drives' state derivative.
+
+        The device's reference is its share of the real load, τ_ref = C (τ_CTC − Jᵀf); the
+        child supplies what the device does not: τ_child = τ_child,CTC − Jᵀf − τ_exo.
+        """
+        tau_ref = assist * (tau_ctc - foot_e)
+        tau_ref[..., idle] = 0.0
+        tau_exo = -spring * qe - damper * ve
+        if bank is None:
+            tau_exo[..., motor] = tau_ref[..., motor]
+            sdot = None
+        else:
+            tau_exo[..., motor] = bank.torque(s)
+            sdot = bank.derivative(s, tau_ref[..., motor])
+        return tau_exo, child - foot_c - tau_exo, tau_ref, sdot
+
+    def accelerate(q, v, tau_exo, tau_child, extern):
+        """The plant's q̈ [rad/s²] (the model's gravity already set for this instant)."""
+        if coupled is None:
+            return sim.acceleration(q, v, tau_exo + tau_child + extern)
+        tau_full[ex] = tau_exo
+        tau_full[cx] = tau_child
+        return coupled.acceleration(q, v, tau_full + extern)
+
+    def f(q, v, s, j):
+        tau_ctc, child, foot_e, foot_c, extern = terms(q, v, j)
+        tau_exo, tau_child, tau_ref, sdot = split(tau_ctc, child, foot_e, foot_c, q[ex], v[ex], s)
+        return accelerate(q, v, tau_exo, tau_child, extern), sdot, (tau_exo, tau_child, tau_ref)
 
     log = RunLog(n, nv)
 
@@ -357,21 +356,37 @@ def simulate_active(
     s0 = None if bank is None else np.zeros(bank.state_size)
     label = f"active/C={assist:g}/{plant}" + (f"/{braces}" if plant == "coupled" else "")
     bar = {"progress": progress, "desc": label}
-    closed = use_closed_loop(solver, coupled is None and np.array_equal(cx, ex), bank is None)
+    closed = use_closed_loop(solver, one_chain, bank is None)
     if closed:
         # one chain, ideal drives, the plant's own model in the child's controller: the plant's
-        # acceleration is the child's commanded one, so RK4 integrates that and the whole f
-        # (torques, ground forces, the plant's ABA) runs once per logged row, not four times
+        # acceleration is the child's commanded one, so RK4 integrates that, and the torques
+        # and ground forces are computed once per logged row, not at four stages; the motion
+        # and the assist-free torques are shared by every assist level of the same run
         kp_c, kd_c = child_ctc.kp, child_ctc.kd
+        key = ("closed", n, dt, kp_c, kd_c, qd, vd, ad, device_ctc.kp, device_ctc.kd, arm)
+        if loads is not None:
+            key += (grid.gravity, tuple(grid.force.items()), tuple(grid.cop.items()))
+        rows = ROWS.get(key, params)
+        if rows is None:
+            qs, vs, acc = (np.empty((n + 1, nv)) for _ in range(3))
 
-        def commanded(q, v, _s, j):
-            return ad[j] + kd_c * (vd[j] - v) + kp_c * (qd[j] - q), None, None
+            def commanded(q, v, _s, j):
+                return ad[j] + kd_c * (vd[j] - v) + kp_c * (qd[j] - q), None, None
 
-        def record_closed(k, q, v, s, _a, _out):
-            a, _sdot, out = f(q, v, s, 2 * k)
-            record(k, q, v, s, a, out)
+            def keep(k, q, v, _s, a, _out):
+                qs[k], vs[k], acc[k] = q, v, a
 
-        rk4(commanded, q0, q0.copy(), s0, n, dt, record_closed, diverged, **bar)
+            rk4(commanded, q0, q0.copy(), None, n, dt, keep, diverged, **bar)
+            per_row = zip(*(terms(qs[k], vs[k], 2 * k) for k in range(n + 1)), strict=True)
+            rows = ROWS.put(key, params, (qs, vs, acc, *map(np.array, per_row)))
+        qs, vs, acc, tau_ctc, child, foot_e, foot_c, _extern = rows
+        qe, ve = qs[:, ex], vs[:, ex]
+        out = split(tau_ctc, child, foot_e, foot_c, qe, ve, None)[:3]
+        # the logged q̈ is the one integrated (the plant's ABA gives it to round-off, a test)
+        log.q[:], log.v[:], log.a[:] = qe, ve, acc[:, ex]
+        log.tau_exo[:], log.tau_child[:], log.tau_ref[:] = out
+        if shortcut:
+            log.q_child[:], log.v_child[:] = qe, ve
     else:
         rk4(f, q0, q0.copy(), s0, n, dt, record, diverged, **bar)
     if shortcut:

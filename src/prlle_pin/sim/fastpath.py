@@ -15,8 +15,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._frozen import Memo
 from ..errors import ParameterError
 from ..model.parameters import ModelParameters
+
+#: Each logged motion's brace geometry (Jacobians, RNEA), shared by the assist levels of a run.
+_GEOMETRY = Memo(4)
 
 #: How a coupled run is solved: ``auto`` (the shortcut where it holds), ``full`` (always the
 #: constrained coupled plant), ``fast`` (the shortcut, refused where it does not hold).
@@ -106,34 +110,41 @@ def brace_wrenches_at(
     from .braces import CoupledPlant
     from .engine import joint_maps
 
-    plant = CoupledPlant(params)
-    model, data = plant.model, plant.model.createData()
-    ex, cx = joint_maps(index, plant)
-    for column, value in (armature or {}).items():
-        model.armature[ex[column]] += value
     rows = len(log.q)
-    nv = model.nv
-    q, v, a, tau = (np.zeros((rows, nv)) for _ in range(4))
-    q[:, ex], q[:, cx] = log.q, log.q_child
-    v[:, ex], v[:, cx] = log.v, log.v_child
-    a[:, ex], a[:, cx] = log.a, log.a
+    key = (index, log.q, log.q_child, log.v, log.v_child, log.a, armature, gravity)
+    geometry = _GEOMETRY.get(key, params)
+    if geometry is None:
+        plant = CoupledPlant(params)
+        model, data = plant.model, plant.model.createData()
+        ex, cx = joint_maps(index, plant)
+        for column, value in (armature or {}).items():
+            model.armature[ex[column]] += value
+        nv = model.nv
+        q, v, a = (np.zeros((rows, nv)) for _ in range(3))
+        q[:, ex], q[:, cx] = log.q, log.q_child
+        v[:, ex], v[:, cx] = log.v, log.v_child
+        a[:, ex], a[:, cx] = log.a, log.a
+        cdatas = plant.constraint_data
+        inverse = np.empty((rows, nv))
+        jacobians = np.empty((rows, nv, 36))
+        for k in range(rows):
+            if gravity is not None:
+                model.gravity.linear = gravity[k]
+            pin.computeJointJacobians(model, data, q[k])
+            for constraint, constraint_data in zip(plant.constraints, cdatas, strict=True):
+                constraint.calc(model, data, constraint_data)  # the welds' frames at this q
+            inverse[k] = pin.rnea(model, data, q[k], v[k], a[k])
+            jacobians[k] = pin.getConstraintsJacobian(model, data, plant.constraints, cdatas).T
+        # With aligned axes J = [A, −A] on (child, device) columns, A (36 × 10) of full rank, and
+        # g_device = −g_child (the legs move as one): Jᵀ w = g is Aᵀ w = g_child, whose
+        # minimum-norm solution is w = A (AᵀA)⁻¹ g_child; all rows at once
+        child_t = jacobians[:, cx, :]  # Aᵀ, (rows, 10, 36)
+        normal = child_t @ child_t.transpose(0, 2, 1)
+        geometry = _GEOMETRY.put(key, params, (ex, cx, inverse, child_t, normal))
+    ex, cx, inverse, child_t, normal = geometry
+    tau = np.zeros_like(inverse)
     tau[:, ex], tau[:, cx] = log.tau_exo, log.tau_child
-    cdatas = plant.constraint_data
-    generalised = np.empty((rows, nv))
-    jacobians = np.empty((rows, nv, 36))
-    for k in range(rows):
-        if gravity is not None:
-            model.gravity.linear = gravity[k]
-        pin.computeJointJacobians(model, data, q[k])
-        for constraint, constraint_data in zip(plant.constraints, cdatas, strict=True):
-            constraint.calc(model, data, constraint_data)  # the welds' frames at this q
-        generalised[k] = pin.rnea(model, data, q[k], v[k], a[k]) - tau[k]
-        jacobians[k] = pin.getConstraintsJacobian(model, data, plant.constraints, cdatas).T
-    # With aligned axes J = [A, −A] on (child, device) columns, A (36 × 10) of full rank, and
-    # g_device = −g_child (the legs move as one): Jᵀ w = g is Aᵀ w = g_child, whose minimum-norm
-    # solution is w = A (AᵀA)⁻¹ g_child; all rows at once
-    child_t = jacobians[:, cx, :]  # Aᵀ, (rows, 10, 36)
-    normal = child_t @ child_t.transpose(0, 2, 1)
+    generalised = inverse - tau
     y = np.linalg.solve(normal, generalised[:, cx, None])
     wrenches = (child_t.transpose(0, 2, 1) @ y)[..., 0]
     return wrenches.reshape(rows, 2, 3, 6)

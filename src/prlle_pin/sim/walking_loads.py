@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .._frozen import FrozenMap, Memo
 from ..errors import ParameterError
 from ..model.anthropometry import Subject
 from ..model.device import Device
@@ -270,6 +271,17 @@ def ankle_ids(model: pin.Model, tree: str) -> dict[str, int]:
     return {s: model.getJointId(tree_prefix(s, tree) + "ankle") for s in SIDES}
 
 
+def _frozen(columns: dict[str, np.ndarray]) -> FrozenMap:
+    """The columns, read-only."""
+    for column in columns.values():
+        column.flags.writeable = False
+    return FrozenMap(columns)
+
+
+#: Each logged motion's ground columns, shared by the runs given the same `WalkingLoads`.
+_SERIES = Memo(4)
+
+
 def ground_series(
     loads: WalkingLoads, lumped_model: pin.Model, q_log: np.ndarray, dt: float
 ) -> dict[str, np.ndarray]:
@@ -281,6 +293,18 @@ def ground_series(
         q_log: Logged joint angles (n+1, nv) [rad].
         dt: Step [s].
     """
+    placements = np.array([m.homogeneous for m in lumped_model.jointPlacements])
+    key = (q_log, dt, placements)
+    series = _SERIES.get(key, loads)
+    if series is None:
+        series = _SERIES.put(key, loads, _ground_series(loads, lumped_model, q_log, dt))
+    return {name: column.copy() for name, column in series.items()}
+
+
+def _ground_series(
+    loads: WalkingLoads, lumped_model: pin.Model, q_log: np.ndarray, dt: float
+) -> FrozenMap:
+    """`ground_series`, computed."""
     from ..naming import COP_AXES, GRF_COMPONENTS, cop_column, grf_column
 
     feet = FootLoad(lumped_model, ankle_ids(lumped_model, "lumped"))
@@ -292,7 +316,7 @@ def ground_series(
         for a in COP_AXES:
             out[cop_column(s, a)] = np.full(n, np.nan)
     if not loads.ground:
-        return out
+        return _frozen(out)
     # every time-only quantity at once; the kinematics row by row
     t = np.arange(n) * dt
     rot = loads.rotations(t)
@@ -310,16 +334,4 @@ def ground_series(
             p = rot[k] @ feet.data.oMi[jid].act(feet.point(s, cop[k, 0], cop[k, 1]))
             for i in range(3):
                 columns[i][k] = p[i]
-    return out
-    for k in range(n):
-        t = k * dt
-        forces = loads.world_forces(t)
-        cops = feet.cop_world(q_log[k], loads, t)
-        for s in SIDES:
-            f = forces[s]
-            for i, c in enumerate(GRF_COMPONENTS):
-                out[grf_column(s, c)][k] = f[i]
-            if f[2] > COP_MIN_LOAD * loads.mass * -loads.g[2]:
-                for i, a in enumerate(COP_AXES):
-                    out[cop_column(s, a)][k] = cops[s][i]
-    return out
+    return _frozen(out)

@@ -83,8 +83,9 @@ def run_child(task: tuple) -> list[dict]:
     trajectory = make_gait(gait, params)
     duration, settle, _ = run_timing(trajectory, *timing)
     loads = "auto"
-    if walking is not None and getattr(trajectory, "normative_speed", None) is not None:
-        loads = WalkingLoads(params, trajectory, **walking)
+    if getattr(trajectory, "normative_speed", None) is not None:
+        # one set of loads for every level: the levels share its ground columns (`ground_series`)
+        loads = WalkingLoads(params, trajectory, **(walking or {}))
     runs = [
         simulate_active(params, c, gait=trajectory, duration=duration, walking=loads, **kwargs)
         for c in sorted(levels)
