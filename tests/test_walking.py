@@ -148,18 +148,47 @@ def test_pelvis_angles_round_trip_and_base_gravity():
         assert -np.degrees(np.arcsin(fwd[2])) == pytest.approx(tilt[k], abs=0.2)
 
 
-def test_boy10_free_speed_meets_the_floors_it_meets():
-    """boy10 at free speed: knee and ankle in stance, and hip, knee and ankle in swing, meet the issue's floors."""
+def test_boy10_free_speed_meets_every_floor():
+    """boy10 at free speed meets all six of the issue's floors (stance and swing hip, knee, ankle)."""
     v = validate_walking("boy10", "free")
-    for moment, phase in [
-        ("knee_extension", "stance"),
-        ("ankle_plantarflexion", "stance"),
-        ("hip_extension", "swing"),
-        ("knee_extension", "swing"),
-        ("ankle_plantarflexion", "swing"),
-    ]:
-        assert v.phases[moment][phase].passes, (moment, phase, v.phases[moment][phase])
-    assert v.phases["hip_extension"]["stance"].r > 0.85
+    for moment, phases in v.phases.items():
+        for phase, c in phases.items():
+            assert c.floor_rms is not None, (moment, phase)
+            assert c.passes, (moment, phase, c)
+    assert v.passes
+
+
+def test_pelvis_turns_about_its_centre_not_the_floor():
+    """The root joint sits at the pelvis frame (hip height), and a pure pelvic pitch acceleration α
+    needs the hip sagittal torque of the rigid leg turning about that centre (no 0.8 m lever)."""
+    import pinocchio as pin
+
+    model = WalkingInverseDynamics(PARAMS, "child", pelvis_orientation=True)
+    m, d = model.model, model.data
+    centre = np.array([0.0, 0.0, PARAMS.hip_height])
+    np.testing.assert_allclose(m.jointPlacements[1].translation, centre, atol=1e-12)
+    alpha = 3.0  # [rad/s²] about the world's y axis (ZYX rates at q = 0)
+
+    class _Pitch(_Tilt):
+        def euler(self, t):
+            q, v, a = super().euler(t)
+            a[:, 1] = alpha
+            return q, v, a
+
+    tau = model.torques(np.zeros(1), STILL, pelvis=_Pitch([0, 0, 0]), base_gravity=np.zeros((1, 3)))
+    pin.forwardKinematics(m, d, pin.neutral(m))
+    hip = m.getJointId("right_child_hip_sagittal")
+    h, axis = d.oMi[hip].translation, d.oMi[hip].rotation[:, 2]
+    w = np.array([0.0, alpha, 0.0])
+    moment = np.zeros(3)
+    for j in range(hip, m.njoints):  # the right leg's bodies from the thigh down
+        if not m.names[j].startswith("right_"):
+            continue
+        body, pose = m.inertias[j], d.oMi[j]
+        c = pose.act(body.lever)
+        inertia = pose.rotation @ body.inertia @ pose.rotation.T
+        moment += inertia @ w + np.cross(c - h, body.mass * np.cross(w, c - centre))
+    assert tau["tau"][0, JOINTS.index("hip_sagittal")] == pytest.approx(axis @ moment, rel=1e-9)
 
 
 def test_pelvis_tilt_matters_for_the_stance_hip():

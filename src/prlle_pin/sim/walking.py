@@ -6,6 +6,12 @@ whose base may accelerate (a change of gravity to g − a_b), and whose feet may
 force at a modelled centre of pressure (an external force on the foot body, ``fext`` of
 `pinocchio.rnea` in the ankle joint's local frame). The joint torques are those the legs' joints
 must supply to follow the motion.
+
+The root joint turns about the pelvis's centre (the URDF's ``pelvis`` link, midway between
+the hips at hip height), the point that accelerates with the whole body: the pelvis's angular
+velocity ω and acceleration α then give the hips the accelerations α × r + ω × (ω × r) of
+their small lever r from that centre. (Pinocchio's URDF parser puts a root joint at the world
+origin, on the floor below the hips, which would swing the hips on a 0.8 m lever.)
 """
 
 from __future__ import annotations
@@ -23,6 +29,38 @@ from .ground import GroundReaction
 
 #: The trees a walking model can be built of.
 TREES = {"child": "child", "lumped": "lumped"}
+
+
+def root_at_pelvis(model: pin.Model, frame: str = "pelvis") -> pin.SE3:
+    """Move a model's root joint (joint 1) to a frame fixed on it, keeping the kinematics.
+
+    The root joint is placed where ``frame`` is at the neutral configuration; the bodies,
+    joints and frames it carries are re-expressed relative to it, so every placement at any
+    configuration with the root at rest is unchanged and only the centre about which the root
+    turns moves.
+
+    Args:
+        model: A model whose joint 1 is the root joint, modified in place.
+        frame: The frame (on joint 1) to turn about.
+
+    Returns:
+        The root joint's new placement in the world.
+    """
+    fid = model.getFrameId(frame)
+    if fid >= len(model.frames) or model.frames[fid].parentJoint != 1:
+        raise ParameterError("frame", frame, "a frame carried by the root joint")
+    centre = pin.SE3(np.eye(3), model.frames[fid].placement.translation.copy())
+    inv = centre.inverse()
+    model.jointPlacements[1] = model.jointPlacements[1] * centre
+    for j in range(2, model.njoints):
+        if model.parents[j] == 1:
+            model.jointPlacements[j] = inv * model.jointPlacements[j]
+    for k, f in enumerate(model.frames):
+        if f.parentJoint == 1:
+            f.placement = inv * f.placement
+            model.frames[k] = f
+    model.inertias[1] = model.inertias[1].se3Action(inv)
+    return model.jointPlacements[1]
 
 
 class WalkingInverseDynamics:
@@ -46,6 +84,7 @@ class WalkingInverseDynamics:
                 self.model = pin.buildModelFromXML(urdf, pin.JointModelSphericalZYX())
             except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError
                 raise ParameterError("urdf", kind, "a loadable URDF") from exc
+            root_at_pelvis(self.model)
         else:
             self.model = load_pinocchio(urdf)
         self.params = params
