@@ -8,7 +8,8 @@ Z–Y–X Euler angles of a `pinocchio.JointModelSphericalZYX` root joint and re
 periodic spline (so the root's q, q̇, q̈ are exact derivatives of one curve).
 
 Acceleration: Newton's law for the whole body, a = ΣF_ground / m + g, with m the mass the
-ground forces carry; taken as the pelvis's linear acceleration. In a fixed-base model a base
+ground forces carry; taken as the linear acceleration of the pelvis's centre (midway between
+the hips, where `sim.walking` turns the pelvis). In a fixed-base model a base
 acceleration a_b is exactly a change of gravity to g − a_b (= −ΣF/m here). What this leaves
 out: the trunk's and arms' own motion relative to the pelvis (the whole-body centre of mass is
 taken to move with the pelvis).

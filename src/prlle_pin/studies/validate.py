@@ -1,14 +1,17 @@
 """``prlle validate walking``: the child alone along the normative gait against measured children.
 
 Inverse dynamics of the child's legs (no device) along the data's mean motion at a speed class
-(Schwartz et al. 2008), with the pelvis turning as measured, the base accelerating with the
-whole body, and each foot carrying the measured ground force at a modelled centre of pressure
-(`sim.ground`). The internal joint moment per kg body mass in the data's convention (hip
-extensor, knee extensor, ankle plantarflexor positive) is −s·τ/m with τ the joint torque of
-RNEA and s the clinical sign of the joint (`sim.clinical.CLINICAL_SIGNS`: τ > 0 along a
-flexion-positive axis is a flexor moment). It is compared with the data's mean curve over
-stance (percent of the cycle below the data's ipsilateral foot off) and over swing: our peak,
-the data's peak, the RMS difference and the correlation.
+(Schwartz et al. 2008), with the pelvis turning as measured about its centre (midway between
+the hips, `sim.walking.root_at_pelvis`), that centre accelerating with the whole body, and each
+foot carrying the measured ground force at a modelled centre of pressure (`sim.ground`). The
+hip moment is about the thigh-fixed flexion axis (the D–H hip sagittal joint, last of the
+hip's three), as Plug-in Gait expresses joint moments in the distal segment's frame. The
+internal joint moment per kg body mass in the data's convention (hip extensor, knee extensor,
+ankle plantarflexor positive) is −s·τ/m with τ the joint torque of RNEA and s the clinical
+sign of the joint (`sim.clinical.CLINICAL_SIGNS`: τ > 0 along a flexion-positive axis is a
+flexor moment). It is compared with the data's mean curve over stance (percent of the cycle
+below the data's ipsilateral foot off) and over swing: our peak, the data's peak, the RMS
+difference and the correlation.
 """
 
 from __future__ import annotations
