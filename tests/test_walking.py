@@ -213,3 +213,65 @@ def test_validate_cli_writes_moments_and_figure(tmp_path):
     assert (out / "moments.png").stat().st_size > 10_000
     summary = json.loads((out / "validation.json").read_text())
     assert summary["speed"] == "slow" and "hip_extension" in summary["moments_nm_per_kg"]
+
+
+def test_root_at_pelvis_keeps_the_kinematics_and_the_legs_torques_at_rest():
+    """Moving the root joint to the pelvis leaves every frame's placement (root at q = 0) and the
+    legs' RNEA torques (root turned but still) unchanged: only the centre it turns about moves."""
+    import pinocchio as pin
+
+    from prlle_pin.model.urdf import build_urdf
+    from prlle_pin.sim.walking import root_at_pelvis
+
+    urdf = build_urdf(PARAMS, "child")
+    floor = pin.buildModelFromXML(urdf, pin.JointModelSphericalZYX())
+    centre = pin.buildModelFromXML(urdf, pin.JointModelSphericalZYX())
+    root_at_pelvis(centre)
+    df, dc = floor.createData(), centre.createData()
+    rng = np.random.default_rng(3)
+    q = pin.neutral(floor)
+    q[3:] = rng.normal(size=floor.nq - 3)
+    pin.framesForwardKinematics(floor, df, q)
+    pin.framesForwardKinematics(centre, dc, q)
+    for k, frame in enumerate(floor.frames):
+        np.testing.assert_allclose(
+            df.oMf[k].homogeneous, dc.oMf[k].homogeneous, atol=1e-12, err_msg=frame.name
+        )
+    q[:3] = 0.2 * rng.normal(size=3)
+    v, a = rng.normal(size=floor.nv), rng.normal(size=floor.nv)
+    v[:3] = a[:3] = 0.0
+    np.testing.assert_allclose(
+        pin.rnea(floor, df, q, v, a)[3:], pin.rnea(centre, dc, q, v, a)[3:], atol=1e-10
+    )
+
+
+def test_cop_is_under_the_heel_ahead_of_the_hip_at_contact_and_under_the_forefoot_behind_it_at_push_off():
+    """In the world, the right foot's CoP is the heel and lies ahead of the hip at foot contact,
+    and at 50 % of the cycle (push-off) it is behind the hip, near the toe's height (the heel up)."""
+    import pinocchio as pin
+
+    model = WalkingInverseDynamics(PARAMS, "child", pelvis_orientation=True)
+    gait = GaitTrajectory.normative("free", PARAMS)
+    period = gait.period
+    ground = GroundReaction("free", BOY.mass * PARAMS.gravity, period, FOOT)
+    t = np.array([0.0, 0.5 * period])
+    out = model.torques(t, gait, pelvis=PelvisMotion("free", period), grounds={"right": ground})
+    hip = model.model.getJointId("right_child_hip_sagittal")
+    q = pin.neutral(model.model)
+    for i, ti in enumerate(t):
+        desired = gait.desired_both(ti)
+        for k, s in enumerate(("right", "left")):
+            q[model.qi[5 * k : 5 * k + 5]] = desired[s][0]
+        q[:3] = PelvisMotion("free", period).euler(ti)[0]
+        pin.forwardKinematics(model.model, model.data, q)
+        oa = model.data.oMi[model.ankle["right"]]
+        heel = oa.act(model.cop_body("right", FOOT.heel, FOOT.sole))
+        toe = oa.act(model.cop_body("right", FOOT.toe, FOOT.sole))
+        cop = out["cop"][i, 0]
+        ahead = cop[0] - model.data.oMi[hip].translation[0]
+        if i == 0:
+            np.testing.assert_allclose(cop, heel, atol=1e-12)
+            assert ahead > 0.15 and heel[2] < toe[2] - 0.03  # toe up at heel strike
+        else:
+            assert ahead < -0.1 and heel[2] > toe[2] + 0.05
+            assert abs(cop[2] - toe[2]) < 0.02
