@@ -368,8 +368,9 @@ def report_section(report, figures: Path) -> dict[str, WalkingValidation]:
     report.paragraph(
         "Inverse dynamics of the child alone (no device) along the normative gait of Schwartz, "
         "Rozumalski & Trost (2008; 83 typically developing children, five speed classes) at the "
-        "child's own stride time T = 2/(ĉ√(g/L)), with the pelvis turning as measured, the base "
-        "accelerating with the whole body, and each foot carrying the measured ground force at "
+        "child's own stride time T = 2/(ĉ√(g/L)), with the pelvis turning as measured about its "
+        "centre, that centre accelerating with the whole body, and each foot carrying the "
+        "measured ground force at "
         "the three-rocker centre of pressure (Perry & Burnfield 2010); internal moments per kg "
         "body mass against the data's mean, over stance (before the data's foot off) and swing. "
         "The floors of issue 13 apply to boy10 at free speed; the other rows show what the same "
