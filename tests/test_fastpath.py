@@ -111,7 +111,7 @@ def _compare(params, full, fast):
 
 @pytest.mark.parametrize("name", SETS)
 def test_active_shortcut_matches_the_full_solver(name):
-    """On every set the shortcut's motion is the full solver's to 1e-9 rad, the braces' generalised forces to 1e-6 of peak and their split within the solver's round-off sensitivity."""
+    """On every set the shortcut's motion is the full solver's to 1e-9 rad, and the braces' generalised forces and each brace wrench series to 1e-6 of its peak."""
     params = _params(name)
     full = simulate_active(params, 0.3, solver="full", duration=6.0)
     fast = simulate_active(params, 0.3, duration=6.0)
@@ -119,10 +119,9 @@ def test_active_shortcut_matches_the_full_solver(name):
     motion, generalised, split = _compare(params, full, fast)
     assert motion < 1e-9
     assert generalised < 1e-6
-    # the individual split among the redundant welds (rank 10 of 36 rows) is round-off the
-    # solver amplifies: a 1e-15 rad change of the state moves it by ~0.3 % of its peak (see
-    # test_full_solver_split_is_round_off_sensitive), so only that agreement can be asked for
-    assert split < 0.05
+    # the individual split among the redundant welds (rank 10 of 36 rows): both report the
+    # minimum-norm one (see test_reported_split_is_the_minimum_norm_one)
+    assert split < 1e-6
     for side in SIDES:
         for quantity in ("tau_exo", "tau_child"):
             a, b = full.joints(side, quantity), fast.joints(side, quantity)
@@ -136,7 +135,7 @@ def test_passive_shortcut_matches_the_full_solver(name):
     full = simulate_passive(params, plant="coupled", solver="full", duration=4.0)
     fast = simulate_passive(params, plant="coupled", duration=4.0)
     motion, generalised, split = _compare(params, full, fast)
-    assert motion < 1e-9 and generalised < 1e-6 and split < 0.05
+    assert motion < 1e-9 and generalised < 1e-6 and split < 1e-6
 
 
 def test_shortcut_falls_back_where_it_does_not_hold():
@@ -150,8 +149,8 @@ def test_shortcut_falls_back_where_it_does_not_hold():
         simulate_active("boy10", 0.3, solver="quick", duration=2.0)
 
 
-def test_full_solver_split_is_round_off_sensitive():
-    """A 1e-15 rad change of the child's angles moves the full solver's brace split far more than 1e-6 of its peak, while Jᵀw stays put."""
+def test_reported_split_is_the_minimum_norm_one():
+    """A 1e-15 rad change of the child's angles moves the solver's raw weld forces by more than 1e-4 of their peak, but the reported brace wrenches (its minimum-norm split, same Jᵀw) by less than 1e-9."""
     from prlle_pin.sim.braces import CoupledPlant
 
     plant = CoupledPlant(_params("paper"))
@@ -161,18 +160,26 @@ def test_full_solver_split_is_round_off_sensitive():
     v = np.zeros_like(q)
     v[plant.index] = v[plant.child_index] = rng.uniform(-0.5, 0.5, 10)
     tau = rng.uniform(-5.0, 5.0, plant.model.nv)
-    plant.acceleration(q, v, tau)
-    w1 = plant.brace_wrenches().reshape(36).copy()
-    jac = pin.getConstraintsJacobian(
-        plant.model, plant.data, plant.constraints, plant.constraint_data
-    )
+
+    def solve(q):
+        plant.acceleration(q, v, tau)
+        raw = np.concatenate([cd.contact_force.vector for cd in plant.constraint_data])
+        jac = pin.getConstraintsJacobian(
+            plant.model, plant.data, plant.constraints, plant.constraint_data
+        )
+        return raw, plant.brace_wrenches().reshape(36).copy(), jac
+
+    raw1, w1, jac = solve(q)
     assert np.linalg.matrix_rank(jac) < 36
     q2 = q.copy()
     q2[plant.child_index] += 1e-15 * rng.standard_normal(10)
-    plant.acceleration(q2, v, tau)
-    w2 = plant.brace_wrenches().reshape(36)
-    assert np.max(np.abs(w1 - w2)) > 1e-4 * np.max(np.abs(w1))
-    assert np.max(np.abs(jac.T @ (w1 - w2))) < 1e-9 * np.max(np.abs(jac.T @ w1))
+    raw2, w2, _ = solve(q2)
+    assert np.max(np.abs(raw1 - raw2)) > 1e-4 * np.max(np.abs(raw1))
+    assert np.max(np.abs(w1 - w2)) < 1e-9 * np.max(np.abs(w1))
+    # the same generalised force as the solver's, and the shortest wrenches that give it
+    assert np.max(np.abs(jac.T @ (w1 - raw1))) < 1e-9 * np.max(np.abs(jac.T @ raw1))
+    assert np.linalg.norm(w1) <= np.linalg.norm(raw1)
+    assert np.max(np.abs(w1 - np.linalg.pinv(jac.T) @ (jac.T @ raw1))) < 1e-9 * np.max(np.abs(w1))
 
 
 def test_walking_shortcut_matches_the_full_solver():
@@ -187,7 +194,7 @@ def test_walking_shortcut_matches_the_full_solver():
     motion, generalised, split = _compare(params, full, fast)  # Jᵀw depends on the pose only
     assert motion < 1e-9
     assert generalised < 1e-6
-    assert split < 0.05
+    assert split < 1e-6
     stance = np.max(np.abs(fast.series["right.grf.fz"]))
     assert stance > 100.0  # the stance load is really there
 

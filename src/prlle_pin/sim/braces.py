@@ -3,8 +3,9 @@
 Each brace is a 6D weld (`pinocchio.RigidConstraintModel`, CONTACT_6D) between the child's brace
 frame and the exoskeleton's, solved with `pinocchio.constraintDynamics` and Baumgarte-stabilised.
 Three welds on one leg over-determine the child's five joints, so the split of the load among
-the braces is statically indeterminate; the proximal solver returns the minimum-norm brace
-wrenches that produce the constrained motion (Simscape's weld joints make a comparable choice).
+the braces is statically indeterminate; the plant reports the minimum-norm brace wrenches that
+produce the constrained motion (the solver's forces with their null-space part removed; Simscape's
+weld joints make a comparable choice).
 """
 
 from __future__ import annotations
@@ -107,12 +108,20 @@ class CoupledPlant:
         """Array (2, 3, 6): per side and brace, the weld's wrench (f [N], τ [N·m]) of the last call.
 
         Expressed in the child's brace frame (x along the segment, y normal to it in the
-        sagittal plane), as Pinocchio reports the constraint force on the child side.
+        sagittal plane), as Pinocchio reports the constraint force on the child side. The
+        solver's forces λ are made the minimum-norm split exactly: λ's generalised force Jᵀλ
+        is kept and its part in Jᵀ's null space (which moves no joint, and which the proximal
+        iterations leave at round-off that a 1e-15 rad change of the state moves by 0.3 % of
+        the peak) is removed, w = A (AᵀA)⁻¹ Aᵀ λ with A the child's columns of J (36 × 10, of
+        full rank: the welds hold the child's five joints per leg).
         """
-        out = np.empty((len(SIDES), len(BRACE_NAMES), 6))
-        for k, cd in enumerate(self.constraint_data):
-            out[k // 3, k % 3] = cd.contact_force.vector
-        return out
+        lam = np.concatenate([cd.contact_force.vector for cd in self.constraint_data])
+        jac = pin.getConstraintsJacobian(
+            self.model, self.data, self.constraints, self.constraint_data
+        )
+        a = jac[:, self.child_index]
+        w = a @ np.linalg.solve(a.T @ a, a.T @ lam)
+        return w.reshape(len(SIDES), len(BRACE_NAMES), 6)
 
     def brace_errors(self, q: np.ndarray) -> np.ndarray:
         """Pose error of every brace [m and rad, max norm of the 6D log], shape (6,)."""

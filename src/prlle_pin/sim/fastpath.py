@@ -1,4 +1,4 @@
-"""The rigid-brace shortcut: integrate the lumped plant, compute the brace wrenches afterwards.
+"""Shortcuts with the same motion: rigid braces as the lumped legs, computed torque as its loop.
 
 With aligned axes and rigid 6D welds the coupled plant's child and exoskeleton joints move as
 one: its motion is the lumped plant's (to 1e-15 rad, a test), so a run may integrate the lumped
@@ -6,9 +6,13 @@ legs (ABA, nv = 10) instead of solving the constrained coupled system (nv = 20, 
 four times per RK4 step. The brace wrenches are then computed at the logged samples only,
 as the minimum-norm wrenches that produce the logged motion (`brace_wrenches_at`). Tests, on
 every parameter set: the motion equals the full solver's to 1e-9 rad and the braces'
-generalised forces Jᵀw to 1e-6 of their peak; the individual split among the redundant welds
-agrees within the full solver's own round-off sensitivity. Misaligned axes and compliant braces
+generalised forces Jᵀw and every brace wrench series to 1e-6 of its peak (both report the
+minimum-norm split among the redundant welds). Misaligned axes and compliant braces
 are not covered: there the child's and the device's joints differ and the full solver runs.
+
+On one chain with ideal drives the run need not integrate the plant at all (`use_closed_loop`):
+the plant's acceleration is the child's commanded one, so RK4 integrates the linear closed loop
+and the dynamics are evaluated once per logged row.
 """
 
 from __future__ import annotations
@@ -86,10 +90,8 @@ def brace_wrenches_at(
     Jᵀ w = M q̈ + h − τ (one RNEA at the logged q, q̇, q̈ with both trees moving as the lumped
     legs). The six welds over-determine the legs (J is 36 × 20 of rank 10), so w is chosen as
     the minimum-norm solution (SI units), by the normal equations of the child's columns.
-    That is the split the full solver aims at: its proximal iterations (μ = 1e-9, 30
-    iterations) return it up to round-off amplified in J's null space (a 1e-15 rad change of
-    the state moves its wrenches by about 0.3 % of their peak, a test), while Jᵀ w agrees to
-    round-off.
+    That is the split the full solver reports (`CoupledPlant.brace_wrenches`: its proximal
+    forces with their null-space part removed), so the two agree to round-off.
 
     Args:
         params: The run's parameter set.
