@@ -4,8 +4,10 @@ Run: ``pytest benchmarks/test_bench_population.py --benchmark-only -s``. The bas
 RK4 loop of raw Pinocchio calls on one child's lumped model (one RNEA for the controller and
 one ABA for the plant per stage) over the same gait and duration. Then:
 
-- one active run of a drawn child on the coupled plant with rigid braces (the shortcut: lumped
-  legs plus brace wrenches at the logged samples), model building included (caches cleared);
+- one active run of a drawn child on the coupled plant with rigid braces (the shortcut: the
+  computed-torque closed loop on the lumped legs, brace wrenches at the logged samples), model
+  building included (every per-child cache and memo cleared; the normative gait's hip-rotation
+  solve, shared by all children of a speed class, stays warm);
 - the same run by the full constrained solver, for the shortcut's gain;
 - a slice of the 1000-child × 3-assist population sweep (``--workers 2``; the slice's size is
   ``PRLLE_BENCH_SLICE``, default 100 children; 6 when run once as a test) and its
@@ -31,6 +33,8 @@ from prlle_pin.model import pinbuild
 from prlle_pin.model import urdf as urdf_module
 from prlle_pin.model.parameters import parameter_set
 from prlle_pin.model.population import draw_population, fit_population
+from prlle_pin.sim import active as active_module
+from prlle_pin.sim import fastpath, walking_loads
 from prlle_pin.sim.active import simulate_active
 from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.plant import LumpedPlant
@@ -90,8 +94,13 @@ def test_bare_rk4_loop(benchmark):
 
 
 def _one_run(solver):
+    # every per-child cache and memo cleared: the models, the closed-loop motion, the brace
+    # geometry and the ground columns; the normative gait's hip-rotation solve, shared by
+    # every child of a speed class, stays warm (as in a population)
     pinbuild._CACHE.clear()
     urdf_module._URDF_CACHE.clear()
+    for memo in (active_module.ROWS, fastpath._GEOMETRY, walking_loads._SERIES):
+        memo.clear()
     params = parameter_set(CHILD)
     gait = GaitTrajectory.normative("free", params)
     return simulate_active(params, 0.3, gait=gait, duration=DURATION, solver=solver)
