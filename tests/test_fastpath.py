@@ -264,3 +264,19 @@ def test_levels_sharing_a_motion_equal_runs_computed_alone():
     assert not np.array_equal(
         other.series["right.knee.tau_exo"], shared.series["right.knee.tau_exo"]
     )
+
+
+@pytest.mark.parametrize("walking", (False, True))
+def test_passive_closed_loop_equals_integrating_the_plant(walking):
+    """An undisturbed passive run on the lumped plant, with or without walking loads, gives by its closed loop every logged column of integrating the plant to 1e-9; a disturbed one integrates the plant."""
+    from prlle_pin.sim.passive import Disturbance
+
+    params = _params("boy10")
+    gait = GaitTrajectory.normative("free", params) if walking else None
+    kwargs = {"gait": gait, "duration": 2.0 * (gait.period if walking else 2.0)}
+    plant = simulate_passive(params, solver="full", **kwargs)
+    closed = simulate_passive(params, **kwargs)
+    assert plant.metadata["motion"] == "plant" and closed.metadata["motion"] == "closed loop"
+    assert _max_relative(plant, closed) < 1e-9
+    disturbed = simulate_passive(params, duration=16.0, disturbance=Disturbance(seed=1))
+    assert disturbed.metadata["motion"] == "plant"

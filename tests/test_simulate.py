@@ -56,7 +56,8 @@ def test_passive_child_supplies_no_torque(passive):
 def test_disturbed_run_is_reproducible_and_only_perturbs_the_right_leg(disturbed):
     """Same seed, same numbers; the left leg and the right leg before 15 s equal the undisturbed run."""
     again = simulate_passive(params_for("plle-sim"), duration=22.0, disturbance=Disturbance(seed=5))
-    clean = simulate_passive(params_for("plle-sim"), duration=22.0)
+    # the clean run integrates the plant too (not the closed loop), so the legs compare bit for bit
+    clean = simulate_passive(params_for("plle-sim"), duration=22.0, solver="full")
     for key in disturbed.series:
         np.testing.assert_array_equal(disturbed.series[key], again.series[key])
     np.testing.assert_array_equal(disturbed.joints("left", "q"), clean.joints("left", "q"))

@@ -52,7 +52,7 @@ from .engine import (
 )
 from .fastpath import brace_wrenches_at, use_closed_loop, use_shortcut
 from .gait import as_gait
-from .integrate import rk4
+from .integrate import rk4, rk4_closed_loop
 from .plant import BRACES, LumpedPlant, make_plant
 from .result import SimulationResult
 
@@ -368,15 +368,7 @@ def simulate_active(
             key += (grid.gravity, tuple(grid.force.items()), tuple(grid.cop.items()))
         rows = ROWS.get(key, params)
         if rows is None:
-            qs, vs, acc = (np.empty((n + 1, nv)) for _ in range(3))
-
-            def commanded(q, v, _s, j):
-                return ad[j] + kd_c * (vd[j] - v) + kp_c * (qd[j] - q), None, None
-
-            def keep(k, q, v, _s, a, _out):
-                qs[k], vs[k], acc[k] = q, v, a
-
-            rk4(commanded, q0, q0.copy(), None, n, dt, keep, diverged, **bar)
+            qs, vs, acc = rk4_closed_loop(kp_c, kd_c, (qd, vd, ad), n, dt, diverged, **bar)
             per_row = zip(*(terms(qs[k], vs[k], 2 * k) for k in range(n + 1)), strict=True)
             rows = ROWS.put(key, params, (qs, vs, acc, *map(np.array, per_row)))
         qs, vs, acc, tau_ctc, child, foot_e, foot_c, _extern = rows

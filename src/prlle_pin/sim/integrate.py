@@ -62,3 +62,46 @@ def rk4(
         speed = np.abs(v)
         if not speed.max() < MAX_SPEED:  # also catches NaN
             diverged((k + 1) * h, speed)
+
+
+def rk4_closed_loop(
+    kp: np.ndarray,
+    kd: np.ndarray,
+    desired: tuple[np.ndarray, np.ndarray, np.ndarray],
+    n: int,
+    dt: float,
+    diverged: Callable[[float, np.ndarray], None],
+    *,
+    progress: bool = False,
+    desc: str = "simulate",
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`rk4` of the computed-torque closed loop q̈ = q̈_d + K_d (q̇_d − q̇) + K_p (q_d − q) from rest.
+
+    The motion of a plant driven by computed torque on its own model (`fastpath.use_closed_loop`).
+
+    Args:
+        kp: Proportional gains (nv,) [1/s²].
+        kd: Derivative gains (nv,) [1/s].
+        desired: q_d [rad], q̇_d [rad/s], q̈_d [rad/s²] on the half-step grid, each (2n+1, nv).
+        n: Number of steps.
+        dt: Step [s].
+        diverged: As for `rk4`.
+        progress: Show a progress bar.
+        desc: Its label.
+
+    Returns:
+        q [rad], q̇ [rad/s] and the integrated q̈ [rad/s²] at rows 0…n, each (n+1, nv).
+    """
+    qd, vd, ad = desired
+    nv = qd.shape[1]
+    qs, vs, acc = (np.empty((n + 1, nv)) for _ in range(3))
+
+    def commanded(q, v, _s, j):
+        return ad[j] + kd * (vd[j] - v) + kp * (qd[j] - q), None, None
+
+    def keep(k, q, v, _s, a, _out):
+        qs[k], vs[k], acc[k] = q, v, a
+
+    q0 = np.zeros(nv)
+    rk4(commanded, q0, q0.copy(), None, n, dt, keep, diverged, progress=progress, desc=desc)
+    return qs, vs, acc

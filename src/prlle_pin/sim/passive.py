@@ -28,9 +28,9 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
-from .fastpath import brace_wrenches_at, use_shortcut
+from .fastpath import brace_wrenches_at, use_closed_loop, use_shortcut
 from .gait import as_gait
-from .integrate import rk4
+from .integrate import rk4, rk4_closed_loop
 from .plant import LumpedPlant, make_plant
 from .result import SimulationResult
 
@@ -195,7 +195,17 @@ def simulate_passive(
 
     q0 = np.zeros(target.model.nv)
     diverged = divergence_handler(target.index, target.child_index)
-    rk4(f, q0, q0.copy(), None, n, dt, record, diverged, progress=progress, desc=f"passive/{plant}")
+    bar = {"progress": progress, "desc": f"passive/{plant}"}
+    one_chain = not target.coupled and np.array_equal(ex, np.arange(nv))
+    closed = use_closed_loop(solver, one_chain, True) and disturbance is None
+    if closed:
+        # computed torque on the plant's own model, no disturbance: the plant's acceleration is
+        # the commanded one (`fastpath.use_closed_loop`); the torques are computed per logged row
+        qs, vs, acc = rk4_closed_loop(ctc.kp, ctc.kd, (qd, vd, ad), n, dt, diverged, **bar)
+        for k in range(n + 1):
+            record(k, qs[k], vs[k], None, acc[k], f(qs[k], vs[k], None, 2 * k)[2])
+    else:
+        rk4(f, q0, q0.copy(), None, n, dt, record, diverged, **bar)
     log.tau_ref[:] = log.tau_exo
     if shortcut:
         armature = {int(c): float(arm[c]) for c in np.flatnonzero(arm)} or None
@@ -212,6 +222,7 @@ def simulate_passive(
         "subject": asdict(params.subject) if params.subject else None,
         "plant": plant,
         "solver": "lumped legs + brace wrenches at the logged samples" if shortcut else "plant",
+        "motion": "closed loop" if closed else "plant",
         "kp": ctc.kp.tolist(),
         "kd": ctc.kd.tolist(),
         "dt": dt,
