@@ -1,7 +1,10 @@
 """The 30-s two-leg passive run against a bare loop of raw Pinocchio calls doing the same work.
 
-Run: pytest benchmarks/ --benchmark-only. The ratio lumped-run / bare-loop is the overhead of
-prlle-pin's simulation loop; the paper's Simscape run took about 12 minutes (720 s).
+Run: pytest benchmarks/ --benchmark-only. The ratio lumped-run / bare-loop is the cost of
+prlle-pin's run against doing the same work by hand: by default the run integrates the
+computed-torque closed loop (`sim.fastpath.use_closed_loop`); with ``solver="full"`` it
+integrates the plant (the overhead of its simulation loop). The paper's Simscape run took about
+12 minutes (720 s).
 """
 
 import warnings
@@ -83,6 +86,13 @@ def test_prlle_lumped_run(benchmark):
             f"\n30-s passive run: {mean:.3f} s; speed-up over the paper: {PAPER_RUN_S / mean:.0f}x"
         )
     assert len(result.t) == 3001
+
+
+@pytest.mark.benchmark(group="passive-30s-lumped")
+def test_prlle_lumped_run_integrating_the_plant(benchmark):
+    # solver="full": the plant's ABA at every RK4 stage (the default integrates the closed loop)
+    result = benchmark(simulate_passive, PARAMS, duration=30.0, dt=0.01, solver="full")
+    assert result.metadata["motion"] == "plant" and len(result.t) == 3001
 
 
 def bare_coupled_loop(plant, qd, vd, ad, n, dt):
