@@ -1,8 +1,9 @@
-"""Shared fixtures: parameter sets (built once) and the optional ../shared/reference folder."""
+"""Shared fixtures: parameter sets (built once), the optional ../shared/reference folder and a guard against leaked process state."""
 
 from __future__ import annotations
 
 import os
+import signal
 import warnings
 from pathlib import Path
 
@@ -45,3 +46,23 @@ def params_for(name: str):
 @pytest.fixture(params=ALL_SETS, scope="session")
 def any_params(request):
     return params_for(request.param)
+
+
+@pytest.fixture(autouse=True)
+def _no_leaked_process_state():
+    """Fail a test that leaves the SIGINT/SIGTERM handlers or the working directory changed.
+
+    Many tests call the CLI's ``main`` in this process; it installs a SIGTERM handler for the
+    length of a command, and a command that forgot to restore it (or moved the working
+    directory) would change every later test. Warning filters are restored by pytest itself.
+    """
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    cwd = os.getcwd()
+    yield
+    leaked = [sig.name for sig, h in handlers.items() if signal.getsignal(sig) is not h]
+    for sig, handler in handlers.items():
+        signal.signal(sig, handler)
+    moved = os.getcwd() != cwd
+    os.chdir(cwd)
+    assert not leaked, f"the test left the handler of {', '.join(leaked)} changed"
+    assert not moved, "the test left the working directory changed"
