@@ -1,17 +1,37 @@
 import json
 import subprocess
 import sys
+import warnings
+from pathlib import Path
 
 import pinocchio as pin
 import pytest
 
 from prlle_pin.app.cli import main
 
+#: Warnings a fresh interpreter does not print (its default filters ignore them outside __main__).
+UNSHOWN = (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning)
 
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "prlle_pin.app.cli", *args], capture_output=True, text=True
+
+def run_in_process(args, capsys):
+    """Run the CLI in this process as `prlle` would run; return (exit status, stderr).
+
+    A parse error exits through SystemExit, as in the console script; any warning that a fresh
+    interpreter would print on stderr is added to the returned stderr, so that "one line" still
+    means one line in a terminal.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        try:
+            code = main(list(args))
+        except SystemExit as exc:
+            code = exc.code
+    err = capsys.readouterr().err
+    shown = [w for w in caught if not issubclass(w.category, UNSHOWN)]
+    err += "".join(
+        warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in shown
     )
+    return code, err
 
 
 @pytest.mark.parametrize(
@@ -68,14 +88,29 @@ def test_custom_child_from_the_shell(tmp_path):
         (["query", "--q", "1,2"], "--q"),
     ],
 )
-def test_bad_input_is_one_line_naming_the_field(args, needle):
+def test_bad_input_is_one_line_naming_the_field(args, needle, capsys):
     """Bad input exits non-zero with a single line that names the field, and no traceback."""
-    result = run(*args)
-    assert result.returncode != 0
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
+    code, err = run_in_process(args, capsys)
+    assert code != 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
     assert needle in lines[0]
-    assert "Traceback" not in result.stderr
+    assert "Traceback" not in err
+
+
+def test_console_script_exits_2_with_one_line_on_bad_input():
+    """The installed `prlle` script, run as a process, exits 2 on bad input with one stderr line naming the field and no traceback."""
+    script = Path(sys.executable).with_name("prlle")
+    result = subprocess.run(
+        [str(script), "urdf", "--age", "9", "--sex", "male", "--height", "1.00", "--mass", "20"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "height" in lines[0], result.stderr
+    assert "Traceback" not in result.stderr and result.stdout == ""
 
 
 def test_info_json_lists_subject_device_and_every_link(capsys):
