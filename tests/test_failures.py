@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -429,6 +430,7 @@ def test_sigterm_during_a_pooled_sweep_stops_the_workers_and_leaves_nothing(tmp_
     assert not hidden, hidden
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_simulate_active_exits_130_with_one_line(tmp_path):
     """Ctrl-C during `simulate active` exits 130, one line, and writes nothing."""
     out = tmp_path / "o"
@@ -441,6 +443,31 @@ def test_ctrl_c_in_simulate_active_exits_130_with_one_line(tmp_path):
     assert proc.returncode == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "interrupted (Ctrl-C)" in lines[0]
+    assert entries(tmp_path) == set()
+
+
+def test_a_real_sigint_between_levels_exits_130_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    """A real SIGINT to this process after the first of two assist levels makes `simulate active` return 130 with one line, writing nothing."""
+    import prlle_pin.sim.active as active
+
+    original = active.simulate_active
+    calls = []
+
+    def first_then_sigint(*args, **kwargs):
+        calls.append(args[1])
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)  # Python raises KeyboardInterrupt right here
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(active, "simulate_active", first_then_sigint)
+    out = tmp_path / "o"
+    try:
+        code, err = run(["simulate", "active", "--params", "plle-sim", "--assist", "0,0.3",
+                         "--plant", "lumped", "--duration", "20", "--out", str(out)], capsys)  # fmt: skip
+    except KeyboardInterrupt:
+        pytest.fail("the Ctrl-C escaped main()")
+    assert calls == [0.0, 0.3]
+    one_line(code, err, 130, "interrupted (Ctrl-C)", "nothing was written")
     assert entries(tmp_path) == set()
 
 
