@@ -1,5 +1,6 @@
 """Population sweeps: runs.csv, summary percentiles, resume after a kill, refusal of another spec."""
 
+import os
 import signal
 import subprocess
 import sys
@@ -9,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from prlle_pin.app.cli import main
 from prlle_pin.errors import ParameterError
 from prlle_pin.model.population import draw_population, fit_population
 from prlle_pin.results.population import PERCENTILES, read_runs
@@ -150,6 +152,7 @@ SWEEP = [
 ]
 
 
+@pytest.mark.slow
 def test_sigterm_midway_then_rerun_gives_the_clean_rows(tmp_path):
     """A sweep killed by SIGTERM midway exits 143 saying how many runs are done, keeps runs.csv whole, and its rerun ends with a clean sweep's rows."""
     clean_out = tmp_path / "clean"
@@ -194,3 +197,42 @@ def test_sigterm_midway_then_rerun_gives_the_clean_rows(tmp_path):
         and len(other.stderr.strip().splitlines()) == 1
         and "--out" in other.stderr
     )
+
+
+def test_a_real_sigterm_after_one_child_then_rerun_gives_the_clean_rows(
+    clean, tmp_path, capsys, monkeypatch
+):
+    """A real SIGTERM to this process after the first child makes `prlle sweep` return 143 saying how many runs are done, keeps runs.csv whole, and the rerun ends with the clean sweep's rows."""
+    import prlle_pin.studies.population_sweep as module
+
+    out_clean, children, _, _ = clean
+    original = module.population_sweep
+
+    def sigterm_after_one_child(*args, on_progress, **kwargs):
+        def progress(done, total):
+            on_progress(done, total)
+            if done >= len(LEVELS):
+                assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+                os.kill(os.getpid(), signal.SIGTERM)  # the CLI's handler raises right here
+
+        return original(*args, on_progress=progress, **kwargs)
+
+    args = ["sweep", "--population", "age=8-12,n=4,seed=2", "--assist", "0,0.5", "--duration",
+            str(TIMING[0]), "--settle", str(TIMING[1]), "--no-plots"]  # fmt: skip
+    out = tmp_path / "killed"
+    with monkeypatch.context() as patch:
+        patch.setattr(module, "population_sweep", sigterm_after_one_child)
+        code = main([*args, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 143, err
+    assert len(err) == 1 and "SIGTERM" in err[0] and "runs done" in err[0]
+    assert f"{len(LEVELS)} of {len(children) * len(LEVELS)} runs done" in err[0]
+    assert (out / "runs.csv").read_text().endswith("\n")
+    assert len(read_runs(out / "runs.csv")) == len(LEVELS)
+    assert main([*args, "--out", str(out)]) == 0
+    assert (out / "runs.csv").read_bytes() == (out_clean / "runs.csv").read_bytes()
+    capsys.readouterr()
+    other = [a if a != "0,0.5" else "0,0.3" for a in args]
+    assert main([*other, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0]
