@@ -369,19 +369,23 @@ def test_port_zero_picks_a_free_port_and_serves_the_page():
     MeshcatServer("127.0.0.1", server.port).close()  # the port is free again
 
 
-def test_command_with_a_port_in_use_exits_2_naming_the_port():
+def test_command_with_a_port_in_use_exits_2_naming_the_port(capsys, monkeypatch):
     """The command refuses a taken port with exit status 2 and one line naming the port, no traceback."""
+    from prlle_pin.app.cli import main
+
+    # in this process: were the port taken anyway, fail instead of serving until Ctrl-C
+    monkeypatch.setattr(Viewer, "wait", lambda self: pytest.fail("the viewer served a taken port"))
     with socket.socket() as blocker:
         blocker.bind(("127.0.0.1", 0))
         blocker.listen()
         port = blocker.getsockname()[1]
-        done = subprocess.run(
-            [*VIEW, "--port", str(port)], capture_output=True, text=True, timeout=120
-        )
-    assert done.returncode == 2
-    assert f"port {port}" in done.stderr and "already in use" in done.stderr
-    assert "Traceback" not in done.stderr
-    assert done.stdout == ""
+        code = main(["view", "--port", str(port)])
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert f"port {port}" in err and "already in use" in err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err
+    assert out == ""
 
 
 def test_command_serves_on_a_free_port_and_stops_cleanly_on_ctrl_c(tmp_path):
@@ -483,6 +487,7 @@ viewer.set_dirty();
 
 
 @pytest.mark.browser
+@pytest.mark.slow
 def test_headless_chromium_shows_the_model_and_plays_the_run(params, coupled_dir, tmp_path):
     """In headless Chromium the page holds every child and exoskeleton object, its canvas is not blank, and two animation times render differently (the same time identically)."""
     driver = _browser()
