@@ -91,16 +91,15 @@ def test_draw_matches_the_chart_medians():
         assert not (u.mass / u.height**2 <= 40.0)
     ages = np.array([k.age for k in children])
     sexes = np.array([k.sex for k in children])
-    z_h, z_b = [], []
-    for k in children:
+    heights_cm = np.array([k.height for k in children]) * 100.0
+    bmis = np.array([k.mass / k.height**2 for k in children])
+    z_h, z_b = np.full(len(children), np.nan), np.full(len(children), np.nan)
+    for sex in ("female", "male"):
+        pick = sexes == sex
         # back to each child's z by the LMS inverse: z = ((X/M)^L − 1) / (L S)
-        for measure, value, out in (
-            ("height", k.height * 100.0, z_h),
-            ("bmi", k.mass / k.height**2, z_b),
-        ):
-            l_, m, s = lms(measure, k.sex, k.age)
-            out.append(((value / m) ** l_ - 1.0) / (l_ * s))
-    z_h, z_b = np.array(z_h), np.array(z_b)
+        for measure, values, out in (("height", heights_cm, z_h), ("bmi", bmis, z_b)):
+            l_, m, s = lms(measure, sex, ages[pick])
+            out[pick] = ((values[pick] / m) ** l_ - 1.0) / (l_ * s)
     # each z is standard normal, the two independent
     assert abs(np.mean(z_h)) < 4 / np.sqrt(len(z_h)) and abs(np.std(z_h) - 1) < 0.03
     assert abs(np.mean(z_b)) < 4 / np.sqrt(len(z_b)) and abs(np.std(z_b) - 1) < 0.03
