@@ -118,20 +118,24 @@ def test_power_is_torque_times_speed_of_the_logged_series(ideal_runs, tmp_path):
             assert power[side][j] > 0.0
 
 
-def test_imc_tuned_pid_step_response_is_first_order():
+@pytest.mark.parametrize("duration", [0.08, pytest.param(0.2, marks=pytest.mark.slow)])
+def test_imc_tuned_pid_step_response_is_first_order(duration):
     """The IMC-tuned loop rises (10–90 %) in λ ln 9 with no overshoot and settles (2 %) in λ ln 50."""
     actuator = ActuatorModel(time_constant=0.01)
     pid = TorquePID.imc(actuator, closed_loop_time_constant=0.01)
-    m = step_metrics(*step_response(actuator, pid, duration=0.2, dt=1e-5))
+    # 0.08 s is twice the settling time λ ln 50 ≈ 39 ms; the slow run also sees the tail flat
+    m = step_metrics(*step_response(actuator, pid, duration=duration, dt=1e-5))
     assert m["rise_time_s"] == pytest.approx(0.01 * math.log(9), rel=2e-3)
     assert m["overshoot_pct"] < 0.01
     assert m["settling_time_s"] == pytest.approx(0.01 * math.log(50), rel=2e-3)
 
 
-def test_an_untuned_pid_overshoots():
+@pytest.mark.parametrize("duration", [0.05, pytest.param(0.3, marks=pytest.mark.slow)])
+def test_an_untuned_pid_overshoots(duration):
     """A high-gain PI that does not cancel the lag overshoots: the step metrics can fail."""
     actuator = ActuatorModel(time_constant=0.01)
-    m = step_metrics(*step_response(actuator, TorquePID(kp=2.0, ki=2000.0), duration=0.3))
+    # the peak comes at 6 ms; the slow run follows the response until it has long settled
+    m = step_metrics(*step_response(actuator, TorquePID(kp=2.0, ki=2000.0), duration=duration))
     assert m["overshoot_pct"] > 10.0
 
 
@@ -153,10 +157,10 @@ def test_pid_actuators_lag_the_reference_and_shift_the_child_share():
         np.testing.assert_allclose(ideal_total, ref / 0.3, atol=1e-6 * np.abs(ref).max() / 0.3)
 
 
-def test_compliant_braces_tend_to_rigid_ones_as_stiffness_grows():
+@pytest.mark.parametrize("duration", [0.1, pytest.param(0.5, marks=pytest.mark.slow)])
+def test_compliant_braces_tend_to_rigid_ones_as_stiffness_grows(duration):
     """Scaling the brace stiffness by 10 and 100 brings the joints and the child's torques to the rigid result."""
     params = params_for("plle-sim")
-    duration = 0.5
     rigid = simulate_active(params, 0.3, duration=duration, dt=5e-4)
     errors = []
     for factor in (1.0, 10.0, 100.0):
@@ -193,6 +197,7 @@ def test_misalignment_strains_the_braces_only_when_the_joint_turns():
     assert errors[1] == pytest.approx(0.02 * 0.1, rel=0.01)
 
 
+@pytest.mark.slow  # four 13-s compliant runs; quick: test_misalignment_strains_the_braces_only_when_the_joint_turns
 def test_misaligned_knee_changes_the_childs_share():
     """With a 2 cm knee misalignment the child's knee torque reduction falls below C; aligned it is C."""
     params = params_for("boy10")
@@ -245,6 +250,7 @@ def test_unknown_misalignment_joint_lists_the_valid_ones():
         assert joint in str(info.value)
 
 
+@pytest.mark.slow  # quick: test_sizing's two-level CLI run writes the same layout and figures
 def test_cli_simulate_active_with_several_levels(tmp_path, capsys):
     """`prlle simulate active --assist 0,0.3,0.6` writes each run, Figure 7 and the reduction metrics."""
     out = tmp_path / "active"
