@@ -116,7 +116,7 @@ def test_energy_per_stride_bounds_the_net_and_the_mechanical_work(run):
 
 
 def test_cli_writes_sizing_and_the_torque_speed_figure(tmp_path, capsys):
-    """simulate active writes actuator_sizing per level and a torque–speed figure per run."""
+    """simulate active writes actuator_sizing per level, a torque–speed figure per run and Figure 7's panels."""
     out = tmp_path / "run"
     code = main(
         ["simulate", "active", "--subject", "girl8", "--assist", "0,0.5", "--duration", "1.5",
@@ -129,6 +129,8 @@ def test_cli_writes_sizing_and_the_torque_speed_figure(tmp_path, capsys):
         assert (out / f"assist_{key}" / "fig8_torque_speed.png").stat().st_size > 1000
     zero = metrics["levels"]["0"]["actuator_sizing"]["right"]["knee"]
     assert zero["peak_torque_nm"] == 0.0  # no assist: the motors deliver nothing
+    for panel in ("fig7A_child_torques", "fig7B_actuator_torques", "fig7C_brace_forces"):
+        assert (out / f"{panel}.png").stat().st_size > 10_000
 
 
 def test_columns_for_a_population_table(run):
