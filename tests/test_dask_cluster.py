@@ -85,6 +85,7 @@ def cluster(tmp_path):
             log.close()
 
 
+@pytest.mark.slow  # starts a scheduler and two workers; quick: test_reproduce's local Dask cluster
 def test_cluster_results_equal_local_bit_for_bit(cluster, tmp_path):
     """runs.csv from the two-worker cluster equals the in-process sweep's byte for byte (floats written by repr)."""
     drawn, rejected = draw_population("age=8-12,n=5,seed=9")

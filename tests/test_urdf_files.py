@@ -70,6 +70,7 @@ def test_checkout_reads_the_top_level_xacro_folder():
     assert not (REPO / "src" / "prlle_pin" / "xacro").exists()
 
 
+@pytest.mark.slow  # builds and installs a wheel; quick: test_checkout_reads_the_top_level_xacro_folder
 def test_installed_wheel_carries_the_xacro_files_and_renders(tmp_path):
     """A wheel built from the sources holds prlle_pin/xacro/*.xacro and renders a URDF from it."""
     source = tmp_path / "source"
