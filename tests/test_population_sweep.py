@@ -17,6 +17,9 @@ from prlle_pin.results.population import PERCENTILES, read_runs
 from prlle_pin.studies.population_sweep import population_sweep, row_header, sweep_spec
 
 KWARGS: dict = {}
+#: The sweeps here check rows, summaries and resuming; the figures (about 1.5 s a sweep) are
+#: checked by test_cli.py's `prlle sweep` test.
+FIGURES = {"plots": False}
 SETTLE = 2.0
 TIMING = (12.0, SETTLE)  # --duration, --settle
 LEVELS = [0.0, 0.5]
@@ -40,7 +43,9 @@ def _summary(path):
 def clean(tmp_path_factory):
     out = tmp_path_factory.mktemp("clean") / "sweep"
     children, unfit = _children()
-    rows = population_sweep(children, LEVELS, KWARGS, TIMING, out, sweep_spec(t=1), unfit=unfit)
+    rows = population_sweep(
+        children, LEVELS, KWARGS, TIMING, out, sweep_spec(t=1), unfit=unfit, **FIGURES
+    )
     return out, children, unfit, rows
 
 
@@ -95,7 +100,15 @@ def test_interrupted_sweep_resumes_to_the_clean_rows(clean, tmp_path):
 
     with pytest.raises(KeyboardInterrupt):
         population_sweep(
-            children, LEVELS, KWARGS, TIMING, out, sweep_spec(t=1), unfit=unfit, on_progress=stop
+            children,
+            LEVELS,
+            KWARGS,
+            TIMING,
+            out,
+            sweep_spec(t=1),
+            unfit=unfit,
+            on_progress=stop,
+            **FIGURES,
         )
     assert len(read_runs(out / "runs.csv")) == len(LEVELS)
     seen = []
@@ -108,6 +121,7 @@ def test_interrupted_sweep_resumes_to_the_clean_rows(clean, tmp_path):
         sweep_spec(t=1),
         unfit=unfit,
         on_progress=lambda d, t: seen.append(d),
+        **FIGURES,
     )
     assert seen[0] == len(LEVELS)  # the finished child was not recomputed
     assert (out / "runs.csv").read_bytes() == (out_clean / "runs.csv").read_bytes()
@@ -122,7 +136,7 @@ def test_a_cut_last_line_is_dropped_on_resume(clean, tmp_path):
     (out / "sweep.json").write_bytes((out_clean / "sweep.json").read_bytes())
     text = (out_clean / "runs.csv").read_text()
     (out / "runs.csv").write_text(text[: len(text) - 40])
-    population_sweep(children, LEVELS, KWARGS, TIMING, out, sweep_spec(t=1), unfit=unfit)
+    population_sweep(children, LEVELS, KWARGS, TIMING, out, sweep_spec(t=1), unfit=unfit, **FIGURES)
     assert (out / "runs.csv").read_bytes() == (out_clean / "runs.csv").read_bytes()
 
 
