@@ -212,7 +212,15 @@ def _our_constraint_forces(params, result):
     return np.array(out), exo, child
 
 
-@pytest.mark.parametrize("name", ALL_SETS)
+#: MuJoCo steps 2 s with our controller called from Python at every RK4 stage (~1.5 s a set): a
+#: published set and a child stay in the quick loop, the other sets run with the slow tests.
+MUJOCO_QUICK = ("plle-sim", "boy10")
+
+
+@pytest.mark.parametrize(
+    "name",
+    [n if n in MUJOCO_QUICK else pytest.param(n, marks=pytest.mark.slow) for n in ALL_SETS],
+)
 def test_mujoco_welds_reproduce_our_coupled_passive_run(tmp_path, passive_runs, name):
     """2 s of the passive scenario on the MJCF: every joint within 1e-3 rad of ours, each tree's
     constraint forces (braces' generalised force on its joints) within 5 % of their peak."""
