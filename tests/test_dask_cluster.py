@@ -73,14 +73,17 @@ def cluster(tmp_path):
             assert len(client.scheduler_info()["workers"]) == 2
         yield address
     finally:
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in reversed(procs):
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
+        # the workers first, while their scheduler still answers: stopped together, each nanny
+        # waits 8 s for its worker process to give up on the scheduler before killing it
+        for group in (procs[1:], procs[:1]):
+            for proc in group:
+                proc.terminate()
+            for proc in group:
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait(timeout=10)
         for log in logs:
             log.close()
 
