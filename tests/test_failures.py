@@ -474,23 +474,18 @@ def test_a_real_sigint_between_levels_exits_130_and_writes_nothing(tmp_path, cap
 # -- the viewer on a network --------------------------------------------------------------------
 
 
-def test_a_wildcard_host_prints_where_it_listens_and_warns(tmp_path):
+def test_a_wildcard_host_prints_where_it_listens_and_warns(capsys, monkeypatch):
     """`view --host ''` prints the addresses actually bound (every interface) and warns that it is not loopback."""
-    err = open(tmp_path / "stderr.txt", "w+b")  # noqa: SIM115
-    proc = subprocess.Popen([*PRLLE, "view", "--params", "plle-sim", "--port", "0", "--host", ""],
-                            stdout=subprocess.PIPE, stderr=err)  # fmt: skip
-    try:
-        proc.stdout.readline()  # the URL: the server is up
-        time.sleep(0.5)
-        proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        err.seek(0)
-        text = err.read().decode()
-        err.close()
+    from prlle_pin.app.viewer import Viewer
+
+    def ctrl_c(self):  # the server is up and has printed where it listens: stop it as Ctrl-C does
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Viewer, "wait", ctrl_c)
+    code = main(["view", "--params", "plle-sim", "--port", "0", "--host", ""])
+    out, text = capsys.readouterr()
+    assert code == 0, text
+    assert out.startswith("http://")
     assert "listening on 0.0.0.0:" in text or "listening on [::]:" in text
     assert "warning" in text and "not only on this machine" in text
     assert "Traceback" not in text

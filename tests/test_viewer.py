@@ -37,7 +37,7 @@ CHROMEDRIVER = Path("/usr/bin/chromedriver")
 #: Canvas pixel variance (mean over R, G, B) above which a screenshot shows the model: measured
 #: 0 for a blank page or meshcat's empty scene, ~90 for the ground grid alone, ~800 with the model.
 BLANK_VARIANCE = 200.0
-VIEW = [sys.executable, "-m", "prlle_pin.app.cli", "view"]
+VIEW = [sys.executable, "-m", "prlle_pin", "view"]  # `python -m prlle_pin`, as a user runs it
 
 
 # -- helpers ---------------------------------------------------------------------------------
