@@ -1,4 +1,5 @@
-"""Shared fixtures: parameter sets (built once), the optional ../shared/reference folder and a guard against leaked process state."""
+"""Shared fixtures: parameter sets (built once), the optional ../shared/reference folder, one
+quick reproduction, and a guard against leaked process state."""
 
 from __future__ import annotations
 
@@ -46,6 +47,16 @@ def params_for(name: str):
 @pytest.fixture(params=ALL_SETS, scope="session")
 def any_params(request):
     return params_for(request.param)
+
+
+@pytest.fixture(scope="session")
+def quick_reproduction(tmp_path_factory):
+    """One quick reproduction (about 20 s) and its outcome, shared by the slow tests that read it
+    (test_reproduce.py) or rerun into a copy of it (test_failures.py)."""
+    from prlle_pin.studies.reproduce import Settings, reproduce
+
+    out = tmp_path_factory.mktemp("reproduction")
+    return out, reproduce(out, Settings(quick=True))
 
 
 @pytest.fixture(autouse=True)

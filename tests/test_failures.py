@@ -377,10 +377,12 @@ def _children_of(pid: int) -> list[int]:
 
 
 @pytest.mark.slow
-def test_ctrl_c_during_a_rerun_of_reproduce_keeps_the_finished_one(tmp_path):
+def test_ctrl_c_during_a_rerun_of_reproduce_keeps_the_finished_one(tmp_path, quick_reproduction):
     """Ctrl-C while `reproduce --kp 36` reruns into a finished folder exits 130, one line, the old runs and report intact."""
+    import shutil
+
     out = tmp_path / "repro"
-    assert main(["reproduce", "--quick", "--parts", "passive", "--out", str(out)]) == 0
+    shutil.copytree(quick_reproduction[0], out)  # a finished quick reproduction, copied
     before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     proc = subprocess.Popen([*PRLLE, "reproduce", "--quick", "--parts", "passive", "--kp", "36",
                              "--out", str(out)], stderr=subprocess.PIPE, text=True)  # fmt: skip

@@ -8,15 +8,14 @@ import pytest
 from prlle_pin.app.cli import main
 from prlle_pin.results.metrics import rms_tracking_error_deg
 from prlle_pin.sim.result import SimulationResult
-from prlle_pin.studies.reproduce import Settings, plan, reproduce
+from prlle_pin.studies.reproduce import Settings, plan
 from prlle_pin.studies.sweep import RunSpec, run_specs
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    """One quick reproduction (about 20 s)."""
-    out = tmp_path_factory.mktemp("reproduction")
-    return out, reproduce(out, Settings(quick=True))
+def quick(quick_reproduction):
+    """One quick reproduction (about 20 s; conftest.py's, shared with test_failures.py)."""
+    return quick_reproduction
 
 
 def _table5_ours(outcome):
