@@ -73,18 +73,22 @@ def cluster(tmp_path):
             assert len(client.scheduler_info()["workers"]) == 2
         yield address
     finally:
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in reversed(procs):
-            try:
-                proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
+        # the workers first, while their scheduler still answers: stopped together, each nanny
+        # waits 8 s for its worker process to give up on the scheduler before killing it
+        for group in (procs[1:], procs[:1]):
+            for proc in group:
+                proc.terminate()
+            for proc in group:
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait(timeout=10)
         for log in logs:
             log.close()
 
 
+@pytest.mark.slow  # starts a scheduler and two workers; quick: test_reproduce's local Dask cluster
 def test_cluster_results_equal_local_bit_for_bit(cluster, tmp_path):
     """runs.csv from the two-worker cluster equals the in-process sweep's byte for byte (floats written by repr)."""
     drawn, rejected = draw_population("age=8-12,n=5,seed=9")

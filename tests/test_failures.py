@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -376,10 +377,12 @@ def _children_of(pid: int) -> list[int]:
 
 
 @pytest.mark.slow
-def test_ctrl_c_during_a_rerun_of_reproduce_keeps_the_finished_one(tmp_path):
+def test_ctrl_c_during_a_rerun_of_reproduce_keeps_the_finished_one(tmp_path, quick_reproduction):
     """Ctrl-C while `reproduce --kp 36` reruns into a finished folder exits 130, one line, the old runs and report intact."""
+    import shutil
+
     out = tmp_path / "repro"
-    assert main(["reproduce", "--quick", "--parts", "passive", "--out", str(out)]) == 0
+    shutil.copytree(quick_reproduction[0], out)  # a finished quick reproduction, copied
     before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     proc = subprocess.Popen([*PRLLE, "reproduce", "--quick", "--parts", "passive", "--kp", "36",
                              "--out", str(out)], stderr=subprocess.PIPE, text=True)  # fmt: skip
@@ -429,6 +432,7 @@ def test_sigterm_during_a_pooled_sweep_stops_the_workers_and_leaves_nothing(tmp_
     assert not hidden, hidden
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_simulate_active_exits_130_with_one_line(tmp_path):
     """Ctrl-C during `simulate active` exits 130, one line, and writes nothing."""
     out = tmp_path / "o"
@@ -444,26 +448,46 @@ def test_ctrl_c_in_simulate_active_exits_130_with_one_line(tmp_path):
     assert entries(tmp_path) == set()
 
 
+def test_a_real_sigint_between_levels_exits_130_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    """A real SIGINT to this process after the first of two assist levels makes `simulate active` return 130 with one line, writing nothing."""
+    import prlle_pin.sim.active as active
+
+    original = active.simulate_active
+    calls = []
+
+    def first_then_sigint(*args, **kwargs):
+        calls.append(args[1])
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)  # Python raises KeyboardInterrupt right here
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(active, "simulate_active", first_then_sigint)
+    out = tmp_path / "o"
+    try:
+        code, err = run(["simulate", "active", "--params", "plle-sim", "--assist", "0,0.3",
+                         "--plant", "lumped", "--duration", "20", "--out", str(out)], capsys)  # fmt: skip
+    except KeyboardInterrupt:
+        pytest.fail("the Ctrl-C escaped main()")
+    assert calls == [0.0, 0.3]
+    one_line(code, err, 130, "interrupted (Ctrl-C)", "nothing was written")
+    assert entries(tmp_path) == set()
+
+
 # -- the viewer on a network --------------------------------------------------------------------
 
 
-def test_a_wildcard_host_prints_where_it_listens_and_warns(tmp_path):
+def test_a_wildcard_host_prints_where_it_listens_and_warns(capsys, monkeypatch):
     """`view --host ''` prints the addresses actually bound (every interface) and warns that it is not loopback."""
-    err = open(tmp_path / "stderr.txt", "w+b")  # noqa: SIM115
-    proc = subprocess.Popen([*PRLLE, "view", "--params", "plle-sim", "--port", "0", "--host", ""],
-                            stdout=subprocess.PIPE, stderr=err)  # fmt: skip
-    try:
-        proc.stdout.readline()  # the URL: the server is up
-        time.sleep(0.5)
-        proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        err.seek(0)
-        text = err.read().decode()
-        err.close()
+    from prlle_pin.app.viewer import Viewer
+
+    def ctrl_c(self):  # the server is up and has printed where it listens: stop it as Ctrl-C does
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Viewer, "wait", ctrl_c)
+    code = main(["view", "--params", "plle-sim", "--port", "0", "--host", ""])
+    out, text = capsys.readouterr()
+    assert code == 0, text
+    assert out.startswith("http://")
     assert "listening on 0.0.0.0:" in text or "listening on [::]:" in text
     assert "warning" in text and "not only on this machine" in text
     assert "Traceback" not in text
