@@ -33,9 +33,8 @@ from prlle_pin.model import pinbuild
 from prlle_pin.model import urdf as urdf_module
 from prlle_pin.model.parameters import parameter_set
 from prlle_pin.model.population import draw_population, fit_population
-from prlle_pin.sim import active as active_module
-from prlle_pin.sim import fastpath, walking_loads
 from prlle_pin.sim.active import simulate_active
+from prlle_pin.sim.fastpath import clear_memos
 from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.plant import LumpedPlant
 
@@ -99,8 +98,7 @@ def _one_run(solver):
     # every child of a speed class, stays warm (as in a population)
     pinbuild._CACHE.clear()
     urdf_module._URDF_CACHE.clear()
-    for memo in (active_module.ROWS, fastpath._GEOMETRY, walking_loads._SERIES):
-        memo.clear()
+    clear_memos()
     params = parameter_set(CHILD)
     gait = GaitTrajectory.normative("free", params)
     return simulate_active(params, 0.3, gait=gait, duration=DURATION, solver=solver)

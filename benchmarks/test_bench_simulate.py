@@ -14,6 +14,7 @@ import pinocchio as pin
 import pytest
 
 from prlle_pin import build_urdf, parameter_set
+from prlle_pin.sim.fastpath import clear_memos
 from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.passive import simulate_passive
 from prlle_pin.sim.plant import LumpedPlant
@@ -147,7 +148,14 @@ def test_prlle_coupled_run(benchmark):
 def test_active_rigid_ideal_run(benchmark):
     from prlle_pin.sim.active import simulate_active
 
-    benchmark.pedantic(simulate_active, (PARAMS, 0.3), {"duration": 30.0}, rounds=2, iterations=1)
+    benchmark.pedantic(
+        simulate_active,
+        (PARAMS, 0.3),
+        {"duration": 30.0},
+        setup=clear_memos,  # each round computes its motion (none shared with another round)
+        rounds=2,
+        iterations=1,
+    )
 
 
 @pytest.mark.benchmark(group="coupled-30s")

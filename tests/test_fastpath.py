@@ -14,6 +14,7 @@ from prlle_pin.model.pinbuild import pinocchio_model
 from prlle_pin.model.urdf import KINDS, build_urdf, load_pinocchio
 from prlle_pin.naming import BRACE_NAMES, SIDES
 from prlle_pin.sim.active import simulate_active
+from prlle_pin.sim.fastpath import clear_memos
 from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.passive import simulate_passive
 
@@ -233,13 +234,6 @@ def test_closed_loop_is_not_used_with_actuator_dynamics():
     assert run.metadata["motion"] == "plant"
 
 
-def _clear_memos():
-    from prlle_pin.sim import active, fastpath, walking_loads
-
-    for memo in (active.ROWS, fastpath._GEOMETRY, walking_loads._SERIES):
-        memo.clear()
-
-
 def test_levels_sharing_a_motion_equal_runs_computed_alone():
     """A walking run whose closed-loop motion, brace geometry and ground columns come from another assist level's run equals the same run computed alone, bit for bit."""
     from prlle_pin.sim.walking_loads import WalkingLoads
@@ -248,9 +242,9 @@ def test_levels_sharing_a_motion_equal_runs_computed_alone():
     gait = GaitTrajectory.normative("free", params)
     loads = WalkingLoads(params, gait)
     kwargs = {"gait": gait, "duration": 2.0 * gait.period, "walking": loads}
-    _clear_memos()
+    clear_memos()
     alone = simulate_active(params, 0.6, **kwargs)
-    _clear_memos()
+    clear_memos()
     simulate_active(params, 0.0, **kwargs)
     shared = simulate_active(params, 0.6, **kwargs)
     assert alone.metadata["motion"] == "closed loop"

@@ -26,7 +26,6 @@ from dataclasses import asdict
 import numpy as np
 import pinocchio as pin
 
-from .._frozen import Memo
 from .._version import __version__
 from ..errors import ParameterError
 from ..model.anthropometry import Subject
@@ -50,15 +49,13 @@ from .engine import (
     divergence_handler,
     joint_maps,
 )
-from .fastpath import brace_wrenches_at, use_closed_loop, use_shortcut
+from .fastpath import MOTIONS, brace_wrenches_at, use_closed_loop, use_shortcut
 from .gait import as_gait
 from .integrate import rk4, rk4_closed_loop
 from .plant import BRACES, LumpedPlant, make_plant
 from .result import SimulationResult
 
 ACTUATORS = ("ideal", "pid")
-#: Closed-loop motions and their assist-free torques, shared by the assist levels of one run.
-ROWS = Memo(4)
 #: Joints with a motor on each leg (the hip transverse joint is passive).
 ACTUATED = ACTUATED_JOINTS
 
@@ -366,11 +363,11 @@ def simulate_active(
         key = ("closed", n, dt, kp_c, kd_c, qd, vd, ad, device_ctc.kp, device_ctc.kd, arm)
         if loads is not None:
             key += (grid.gravity, tuple(grid.force.items()), tuple(grid.cop.items()))
-        rows = ROWS.get(key, params)
+        rows = MOTIONS.get(key, params)
         if rows is None:
             qs, vs, acc = rk4_closed_loop(kp_c, kd_c, (qd, vd, ad), n, dt, diverged, **bar)
             per_row = zip(*(terms(qs[k], vs[k], 2 * k) for k in range(n + 1)), strict=True)
-            rows = ROWS.put(key, params, (qs, vs, acc, *map(np.array, per_row)))
+            rows = MOTIONS.put(key, params, (qs, vs, acc, *map(np.array, per_row)))
         qs, vs, acc, tau_ctc, child, foot_e, foot_c, _extern = rows
         qe, ve = qs[:, ex], vs[:, ex]
         out = split(tau_ctc, child, foot_e, foot_c, qe, ve, None)[:3]

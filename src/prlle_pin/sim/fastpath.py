@@ -23,8 +23,19 @@ from .._frozen import Memo
 from ..errors import ParameterError
 from ..model.parameters import ModelParameters
 
+#: Closed-loop motions and their assist-free torques, shared by the assist levels of one run.
+MOTIONS = Memo(4)
 #: Each logged motion's brace geometry (Jacobians, RNEA), shared by the assist levels of a run.
-_GEOMETRY = Memo(4)
+GEOMETRY = Memo(4)
+#: Each logged motion's ground columns, shared by the runs given the same `WalkingLoads`.
+GROUND = Memo(4)
+
+
+def clear_memos() -> None:
+    """Forget every memoised motion, brace geometry and ground series (they hold memory only)."""
+    for memo in (MOTIONS, GEOMETRY, GROUND):
+        memo.clear()
+
 
 #: How a coupled run is solved: ``auto`` (the shortcut where it holds), ``full`` (always the
 #: constrained coupled plant), ``fast`` (the shortcut, refused where it does not hold).
@@ -114,7 +125,7 @@ def brace_wrenches_at(
 
     rows = len(log.q)
     key = (index, log.q, log.q_child, log.v, log.v_child, log.a, armature, gravity)
-    geometry = _GEOMETRY.get(key, params)
+    geometry = GEOMETRY.get(key, params)
     if geometry is None:
         plant = CoupledPlant(params)
         model, data = plant.model, plant.model.createData()
@@ -142,7 +153,7 @@ def brace_wrenches_at(
         # minimum-norm solution is w = A (AᵀA)⁻¹ g_child; all rows at once
         child_t = jacobians[:, cx, :]  # Aᵀ, (rows, 10, 36)
         normal = child_t @ child_t.transpose(0, 2, 1)
-        geometry = _GEOMETRY.put(key, params, (ex, cx, inverse, child_t, normal))
+        geometry = GEOMETRY.put(key, params, (ex, cx, inverse, child_t, normal))
     ex, cx, inverse, child_t, normal = geometry
     tau = np.zeros_like(inverse)
     tau[:, ex], tau[:, cx] = log.tau_exo, log.tau_child

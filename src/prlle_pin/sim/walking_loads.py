@@ -20,12 +20,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .._frozen import FrozenMap, Memo
+from .._frozen import FrozenMap
 from ..errors import ParameterError
 from ..model.anthropometry import Subject
 from ..model.device import Device
 from ..model.parameters import ModelParameters
 from ..naming import SIDES
+from .fastpath import GROUND
 from .ground import FootGeometry, GroundReaction, check_cop_model
 from .pelvis import PelvisMotion
 
@@ -278,10 +279,6 @@ def _frozen(columns: dict[str, np.ndarray]) -> FrozenMap:
     return FrozenMap(columns)
 
 
-#: Each logged motion's ground columns, shared by the runs given the same `WalkingLoads`.
-_SERIES = Memo(4)
-
-
 def ground_series(
     loads: WalkingLoads, lumped_model: pin.Model, q_log: np.ndarray, dt: float
 ) -> dict[str, np.ndarray]:
@@ -295,9 +292,9 @@ def ground_series(
     """
     placements = np.array([m.homogeneous for m in lumped_model.jointPlacements])
     key = (q_log, dt, placements)
-    series = _SERIES.get(key, loads)
+    series = GROUND.get(key, loads)
     if series is None:
-        series = _SERIES.put(key, loads, _ground_series(loads, lumped_model, q_log, dt))
+        series = GROUND.put(key, loads, _ground_series(loads, lumped_model, q_log, dt))
     return {name: column.copy() for name, column in series.items()}
 
 
