@@ -1,5 +1,4 @@
-"""Shared fixtures: parameter sets (built once), the optional ../shared/reference folder, one
-quick reproduction, and a guard against leaked process state."""
+"""Shared fixtures: parameter sets, ../shared/reference, one quick reproduction, a state guard."""
 
 from __future__ import annotations
 
