@@ -140,3 +140,23 @@ def test_urdf_of_a_modified_copy_reflects_the_copy():
     assert build_urdf(params, "exoskeleton") == original
     equal = dataclasses.replace(params, legs=dict(params.legs))  # equal value, new object
     assert build_urdf(equal, "exoskeleton") == original
+
+
+def test_memo_ties_values_to_their_owner_and_skips_large_ones():
+    """A memo returns a value only for the owner it was stored with, freezes its arrays, and does not keep values above its byte budget."""
+    from prlle_pin._frozen import Memo
+
+    memo = Memo(size=2, max_bytes=1000)
+    owner, other = object(), object()
+    key = ("k", np.arange(3.0))
+    stored = memo.put(key, owner, (np.zeros(4), 1.0))
+    assert memo.get(("k", np.arange(3.0)), owner) is stored
+    assert memo.get(key, other) is None
+    assert memo.get(("k", np.arange(3.0) + 1e-12), owner) is None
+    with pytest.raises(ValueError):
+        stored[0][0] = 1.0
+    big = memo.put(("big",), owner, (np.zeros(1000),))
+    assert memo.get(("big",), owner) is None and big[0].flags.writeable
+    for i in range(3):
+        memo.put(("n", i), owner, (np.zeros(1),))
+    assert memo.get(key, owner) is None  # the oldest entries went first

@@ -71,10 +71,13 @@ class Memo:
 
     Args:
         size: Entries kept.
+        max_bytes: A value whose arrays hold more is not stored (a long run's memory is given
+            back when it returns).
     """
 
-    def __init__(self, size: int = 4) -> None:
+    def __init__(self, size: int = 4, max_bytes: int = 64 * 2**20) -> None:
         self.size = size
+        self.max_bytes = max_bytes
         self._data: dict[Any, tuple[Any, Any]] = {}
 
     def get(self, key: Any, owner: Any) -> Any:
@@ -84,9 +87,14 @@ class Memo:
 
     def put(self, key: Any, owner: Any, value: Any) -> Any:
         """Store ``value`` (its arrays made read-only) and return it."""
-        for item in value if isinstance(value, tuple) else (value,):
-            if isinstance(item, np.ndarray):
-                item.flags.writeable = False
+        items = value if isinstance(value, tuple) else (value,)
+        arrays = [item for item in items if isinstance(item, np.ndarray)]
+        if isinstance(value, Mapping):
+            arrays += [item for item in value.values() if isinstance(item, np.ndarray)]
+        if sum(a.nbytes for a in arrays) > self.max_bytes:
+            return value
+        for item in arrays:
+            item.flags.writeable = False
         if len(self._data) >= self.size:
             self._data.pop(next(iter(self._data)))
         self._data[value_key(key)] = (owner, value)
