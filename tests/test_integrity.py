@@ -160,3 +160,19 @@ def test_memo_ties_values_to_their_owner_and_skips_large_ones():
     for i in range(3):
         memo.put(("n", i), owner, (np.zeros(1),))
     assert memo.get(key, owner) is None  # the oldest entries went first
+
+
+def test_timeseries_csv_is_the_csv_modules_text(tmp_path):
+    """A saved timeseries.csv is byte for byte what Python's csv writer makes of the series (NaN included)."""
+    import csv
+    import io
+
+    run = simulate_passive(params_for("plle-sim"), duration=2.0, walking=None)
+    run.series["right.cop.x"] = np.full(len(run.t), np.nan)
+    run.save(tmp_path / "run")
+    names = list(run.series)
+    buffer = io.StringIO(newline="")
+    writer = csv.writer(buffer)
+    writer.writerow(names)
+    writer.writerows(np.column_stack([run.series[n] for n in names]).tolist())
+    assert (tmp_path / "run" / "timeseries.csv").read_bytes() == buffer.getvalue().encode()
