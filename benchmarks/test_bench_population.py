@@ -25,7 +25,6 @@ import os
 import time
 import warnings
 
-import numpy as np
 import pytest
 from test_bench_simulate import bare_loop  # the one bare RK4 loop of the suite
 
@@ -34,6 +33,7 @@ from prlle_pin.model import urdf as urdf_module
 from prlle_pin.model.parameters import parameter_set
 from prlle_pin.model.population import draw_population, fit_population
 from prlle_pin.sim.active import simulate_active
+from prlle_pin.sim.engine import desired_grid
 from prlle_pin.sim.fastpath import clear_memos
 from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.plant import LumpedPlant
@@ -55,17 +55,6 @@ CHILD_GAIT = GaitTrajectory.normative("free", parameter_set(CHILD))
 DURATION = STRIDES * CHILD_GAIT.period
 
 
-def _desired(index, n, dt):
-    grid = np.arange(2 * n + 1) * dt / 2
-    parts = [CHILD_GAIT.desired(grid, side) for side in ("right", "left")]
-    out = []
-    for i in range(3):
-        x = np.empty((len(grid), 10))
-        x[:, index] = np.hstack([p[i] for p in parts])
-        out.append(x)
-    return out
-
-
 def _mean(benchmark, key):
     if benchmark.stats:  # None under --benchmark-disable
         MEANS[key] = benchmark.stats.stats.mean
@@ -85,7 +74,7 @@ def _ratio(key):
 def test_bare_rk4_loop(benchmark):
     plant = LumpedPlant(parameter_set(CHILD))
     n = int(round(DURATION / DT))
-    qd, vd, ad = _desired(plant.index, n, DT)
+    qd, vd, ad = desired_grid(CHILD_GAIT, plant.index, n, DT, plant.model.nv)
     benchmark.pedantic(
         bare_loop, (plant.model, plant.model.createData(), qd, vd, ad, n, DT), rounds=3
     )

@@ -14,6 +14,7 @@ import pinocchio as pin
 import pytest
 
 from prlle_pin import build_urdf, parameter_set
+from prlle_pin.sim.engine import desired_grid
 from prlle_pin.sim.fastpath import clear_memos
 from prlle_pin.sim.gait import GaitTrajectory
 from prlle_pin.sim.passive import simulate_passive
@@ -28,16 +29,7 @@ with warnings.catch_warnings():
 
 def _desired_lumped_order(n, dt):
     """q_d, q̇_d, q̈_d on the half-step grid, columns in the lumped model's joint order."""
-    grid = np.arange(2 * n + 1) * dt / 2
-    gait = GaitTrajectory.paper()
-    parts = [gait.desired(grid, side) for side in ("right", "left")]
-    index = LumpedPlant(PARAMS).index
-    out = []
-    for i in range(3):
-        x = np.empty((len(grid), 10))
-        x[:, index] = np.hstack([p[i] for p in parts])
-        out.append(x)
-    return out
+    return desired_grid(GaitTrajectory.paper(), LumpedPlant(PARAMS).index, n, dt, 10)
 
 
 def bare_rk4(f, q, v, n, dt):
