@@ -67,7 +67,8 @@ class Memo:
     """A small first-in-first-out memo keyed by value and tied to an owner by identity.
 
     The owner (e.g. an immutable parameter set) is held by the entry, so its identity cannot be
-    reused while the entry lives; values are frozen (read-only arrays) as they are stored.
+    reused while the entry lives; None for a value that depends on its key alone. Values are
+    frozen (read-only arrays) as they are stored.
 
     Args:
         size: Entries kept.

@@ -278,7 +278,7 @@ def simulate_active(
     from .walking_loads import FootLoad, LoadGrid, ankle_ids, ground_series, resolve_walking
 
     loads = resolve_walking(walking, params, gait)
-    zero = np.zeros(nv)
+    zero, zero_plant = np.zeros(nv), np.zeros(model.nv)
     if loads is not None:
         plant_feet = FootLoad(model, ankle_ids(model, "exo" if coupled is not None else "lumped"))
         ctc_feet = FootLoad(internal, ankle_ids(internal, "lumped"))
@@ -304,7 +304,7 @@ def simulate_active(
         qc = q[cx]
         child = child_ctc(qc, v[cx], qd[j], vd[j], ad[j])
         if loads is None:
-            return tau_ctc, child, zero, zero, np.zeros(model.nv)
+            return tau_ctc, child, zero, zero, zero_plant
         foot_c = ctc_feet.generalized_at(qc, grid, j)
         return tau_ctc, child, foot_e, foot_c, plant_feet.generalized_at(q, grid, j)
 

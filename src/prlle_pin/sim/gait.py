@@ -14,6 +14,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import butter, sosfiltfilt
 
+from .._frozen import Memo
 from .._io import write_with
 from ..errors import GaitError, ParameterError
 from ..naming import JOINTS, SIDES, joint_column
@@ -162,7 +163,8 @@ def _positive(name: str, value: float) -> float:
     return x
 
 
-_HIP_CACHE: dict[tuple[str, tuple[int, ...], bytes], np.ndarray] = {}
+#: The hip-rotation solves of clinical gaits, by value (no owner: they depend on nothing else).
+_HIP_ROTATIONS = Memo(64)
 
 
 def _clinical_to_dh(side: str, clinical: np.ndarray) -> np.ndarray:
@@ -171,18 +173,14 @@ def _clinical_to_dh(side: str, clinical: np.ndarray) -> np.ndarray:
     The hip's rotation solve depends only on the angles and the D–H table (the same for every
     child), so a population's normative gaits share one conversion per speed class.
     """
-    key = (side, clinical.shape, clinical.tobytes())
-    out = _HIP_CACHE.get(key)
+    key = (side, clinical)
+    out = _HIP_ROTATIONS.get(key, None)
     if out is None:
         from ..model.device import dh_table
         from .clinical import clinical_to_dh
 
         rows = {s: dh_table(s, (0.0,) * len(JOINTS)) for s in SIDES}
-        out = clinical_to_dh(rows, side, clinical)
-        out.flags.writeable = False
-        if len(_HIP_CACHE) >= 64:
-            _HIP_CACHE.clear()
-        _HIP_CACHE[key] = out
+        out = _HIP_ROTATIONS.put(key, None, clinical_to_dh(rows, side, clinical))
     return out
 
 

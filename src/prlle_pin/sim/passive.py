@@ -159,11 +159,6 @@ def simulate_passive(
         target.model.armature = armature
     tau_full = np.zeros(target.model.nv)
 
-    def f(x, xv, _s, j):
-        tau = ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) + dist[j]
-        tau_full[ex] = tau
-        return target.acceleration(x, xv, tau_full), None, tau
-
     def record(k, x, xv, _s, a, tau):
         log.q[k], log.v[k], log.a[k], log.tau_exo[k] = x[ex], xv[ex], a[ex], tau
         if target.coupled:
@@ -183,27 +178,31 @@ def simulate_passive(
         grid = LoadGrid(loads, n, dt)
         models = {id(m): m for m in (target.model, ctc.model)}.values()
 
-        def f(x, xv, _s, j):
-            g = grid.gravity[j]
-            for m in models:
-                m.gravity.linear = g
-            tau = ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) - ctc_feet.generalized_at(x[ex], grid, j)
-            tau = tau + dist[j]
-            tau_full[ex] = tau
-            extern = plant_feet.generalized_at(x, grid, j)
-            return target.acceleration(x, xv, tau_full + extern), None, tau
+    def torque(x, xv, j):
+        """The controller's τ [N·m] at half-step j (less the ground's Jᵀf), with the noise."""
+        if loads is None:
+            return ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) + dist[j]
+        for m in models:
+            m.gravity.linear = grid.gravity[j]
+        tau = ctc(x[ex], xv[ex], qd[j], vd[j], ad[j]) - ctc_feet.generalized_at(x[ex], grid, j)
+        return tau + dist[j]
+
+    def f(x, xv, _s, j):
+        tau = torque(x, xv, j)
+        tau_full[ex] = tau
+        force = tau_full if loads is None else tau_full + plant_feet.generalized_at(x, grid, j)
+        return target.acceleration(x, xv, force), None, tau
 
     q0 = np.zeros(target.model.nv)
     diverged = divergence_handler(target.index, target.child_index)
     bar = {"progress": progress, "desc": f"passive/{plant}"}
-    one_chain = not target.coupled and np.array_equal(ex, np.arange(nv))
-    closed = use_closed_loop(solver, one_chain, True) and disturbance is None
+    closed = use_closed_loop(solver, not target.coupled, True) and disturbance is None
     if closed:
         # computed torque on the plant's own model, no disturbance: the plant's acceleration is
         # the commanded one (`fastpath.use_closed_loop`); the torques are computed per logged row
         qs, vs, acc = rk4_closed_loop(ctc.kp, ctc.kd, (qd, vd, ad), n, dt, diverged, **bar)
         for k in range(n + 1):
-            record(k, qs[k], vs[k], None, acc[k], f(qs[k], vs[k], None, 2 * k)[2])
+            record(k, qs[k], vs[k], None, acc[k], torque(qs[k], vs[k], 2 * k))
     else:
         rk4(f, q0, q0.copy(), None, n, dt, record, diverged, **bar)
     log.tau_ref[:] = log.tau_exo
