@@ -288,6 +288,7 @@ class ActiveLoop:
         s0 = None if bank is None else np.zeros(bank.state_size)
         coupled = run.coupled
         if hasattr(coupled, "joint_stiffness") and implicit_needed(coupled, run.dt):
+            rows = _RawRows(run.n, len(q0), coupled)
             stepping = generalized_alpha(
                 self.f,
                 coupled,
@@ -296,12 +297,13 @@ class ActiveLoop:
                 s0,
                 run.n,
                 run.dt,
-                self.record,
+                rows.record,
                 run.diverged(),
                 linear=LoopLinearization(self),
                 reference=self._reference(),
                 **bar,
             )
+            rows.unpack(run)
             run.integrator = stepping.describe()
             return
         rk4(self.f, q0, q0.copy(), s0, run.n, run.dt, self.record, run.diverged(), **bar)
@@ -357,6 +359,36 @@ class ActiveLoop:
             child[k] = tau_ctc[k] if self.one_call else run.ctc(self.child_ctc, qe, ve, 2 * k)
         foot = run.ctc_foot_rows(qs[:, ex], slice(None, None, 2))
         return tau_ctc, child, np.zeros_like(tau_ctc) if foot is None else foot
+
+
+class _RawRows:
+    """A compliant run's rows kept whole while it steps, split into the run's log after.
+
+    Per row one copy of the plant's state, its q̈, the three torques and the cuffs' state
+    (`CompliantCoupledPlant.cuff_snapshot`); the columns of the log are taken once at the end.
+    """
+
+    def __init__(self, n: int, nv: int, plant) -> None:
+        self.plant = plant
+        self.q, self.v, self.a = (np.zeros((n + 1, nv)) for _ in range(3))
+        self.out = None
+        self.cuffs = np.zeros((n + 1, *plant.cuff_snapshot().shape))
+
+    def record(self, k, q, v, _s, a, out):
+        """Keep step k."""
+        self.q[k], self.v[k], self.a[k] = q, v, a
+        if self.out is None:
+            self.out = np.zeros((len(self.q), 3, len(out[0])))
+        self.out[k] = out
+        self.cuffs[k] = self.plant.cuff_snapshot()
+
+    def unpack(self, run) -> None:
+        """Fill ``run.log`` (`ActiveLoop.record`'s columns) from the kept rows."""
+        log, ex, cx = run.log, run.ex, run.cx
+        log.q[:], log.v[:], log.a[:] = self.q[:, ex], self.v[:, ex], self.a[:, ex]
+        log.tau_exo[:], log.tau_child[:], log.tau_ref[:] = np.moveaxis(self.out, 1, 0)
+        log.q_child[:], log.v_child[:] = self.q[:, cx], self.v[:, cx]
+        log.wrenches[:], log.deflection[:], log.dissipation[:] = self.plant.cuff_log(self.cuffs)
 
 
 def implicit_needed(plant, dt: float) -> bool:

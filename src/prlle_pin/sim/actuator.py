@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from . import implicit_kernels as kernels
 
 
 def _check(name: str, value: float, *, positive: bool = True, allow_inf: bool = False) -> None:
@@ -164,6 +165,14 @@ class ActuatorBank:
         self._kp, self._ki = values(self.pids, "kp"), values(self.pids, "ki")
         self._kd, self._cutoff = values(self.pids, "kd"), values(self.pids, "derivative_cutoff")
         self._has_kd = bool(np.any(self._kd))
+        # the same per actuator as arrays, for the compiled loops (`implicit_kernels`)
+        self._gains = np.array(
+            [
+                np.broadcast_to(np.asarray(x, dtype=float), (n,))
+                for x in (self._kp, self._ki, self._kd, self._cutoff, self._limit)
+            ]
+            + [np.broadcast_to(np.asarray(self._time_constant, dtype=float), (n,))]
+        )
 
     @property
     def state_size(self) -> int:
@@ -172,28 +181,22 @@ class ActuatorBank:
 
     def torque(self, state: np.ndarray) -> np.ndarray:
         """Delivered joint torques τ_exo [N·m] (saturated at the torque limit)."""
-        limit = self._limit
-        return np.clip(state[: self.n], -limit, limit)
+        out = np.empty(self.n)
+        kernels.pid_torque(state, self._gains[4], out)
+        return out
 
     def derivative(self, state: np.ndarray, tau_ref: np.ndarray) -> np.ndarray:
-        """d(state)/dt for reference torques ``tau_ref`` [N·m]."""
-        n = self.n
-        tau, integral, filt = state[:n], state[n : 2 * n], state[2 * n :]
-        error = tau_ref - self.torque(state)
-        if self._has_kd:
-            derivative = self._cutoff * (error - filt)
-            u = self._kp * error + self._ki * integral + self._kd * derivative
-        else:  # no derivative action: the filter state stays at rest
-            derivative = np.zeros(n)
-            u = self._kp * error + self._ki * integral
-        limit = self._limit
-        saturated = np.abs(u) > limit
-        u = np.clip(u, -limit, limit)
-        # conditional integration: no wind-up while the command is saturated in the error's sense
-        integrate = ~(saturated & (np.sign(u) == np.sign(error)))
-        return np.concatenate(
-            [(u - tau) / self._time_constant, np.where(integrate, error, 0.0), derivative]
-        )
+        """d(state)/dt for reference torques ``tau_ref`` [N·m].
+
+        The PID on the error to the delivered torque, its derivative through a first-order
+        filter, the command saturated at the torque limit, conditional integration (no
+        wind-up while the command is saturated in the error's sense), and the delivered torque
+        following the command with the actuator's time constant; compiled
+        (`implicit_kernels.pid_derivative`).
+        """
+        out = np.empty(3 * self.n)
+        kernels.pid_derivative(state, np.asarray(tau_ref, dtype=float), self._gains, out)
+        return out
 
     def fastest_rate(self) -> float:
         """Largest eigenvalue magnitude of the linear loops [1/s] (for the step-size check)."""

@@ -138,13 +138,10 @@ class CompliantCoupledPlant:
         rot = np.array([m.frames[f].placement.rotation for f in ids])
         trans = np.array([m.frames[f].placement.translation for f in ids])
         self._place = (rot, trans)
-        self._fext = pin.StdVec_Force()
-        for _ in range(m.njoints):
-            self._fext.append(pin.Force.Zero())
         self._k = self.cuffs.stiffness.reshape(-1, 6)
         self._d = self.cuffs.damping.reshape(-1, 6)
         self._jacobian_data = m.createData()
-        self._loop = CuffLoop(m, self._frames, self._k, self._d, self._fext)
+        self._loop = CuffLoop(m, self._frames, self._k, self._d)
         self._lower = np.tril_indices(m.nv, -1)
         self._support_signs = _support_signs(m, self._frames)
         self._acting: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
@@ -169,11 +166,6 @@ class CompliantCoupledPlant:
         v_f = tmul(rot_p, lin + cross(ang, trans_p))
         return r_f, p_f, (v_f[0::2], w_f[0::2], v_f[1::2], w_f[1::2])
 
-    def _update_wrenches(self, q: np.ndarray, v: np.ndarray) -> None:
-        """The cuffs' wrenches at (q, q̇) into ``_fext``, cuff by cuff (`cuff_loop`)."""
-        pin.forwardKinematics(self.model, self.data, q, v)
-        self._loop.update(self.data)
-
     def vectorised_wrenches(self, q: np.ndarray, v: np.ndarray) -> dict[str, np.ndarray]:
         """The same wrenches by `cuffs.cuff_wrenches` (all six cuffs in numpy), for checks."""
         pin.forwardKinematics(self.model, self.data, q, v)
@@ -189,9 +181,8 @@ class CompliantCoupledPlant:
         return float(np.sum(cuff_wrenches(poses, twists, self._k, self._d)["energy"]))
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """q̈ [rad/s²] by ABA with the brace wrenches as external forces, for torques τ [N·m]."""
-        self._update_wrenches(q, v)
-        return pin.aba(self.model, self.data, q, v, tau, self._fext)
+        """q̈ [rad/s²] by ABA for torques τ [N·m] and the cuffs' wrenches (their Σ Jᵀ w)."""
+        return pin.aba(self.model, self.data, q, v, tau + self._loop.update(q, v))
 
     def brace_wrenches(self) -> np.ndarray:
         """Array (2, 3, 6): per side and brace, the last wrench on the child (f [N], τ [N·m]).
@@ -210,6 +201,27 @@ class CompliantCoupledPlant:
             nan = np.full(shape, np.nan)
             return nan, nan.copy()
         return self._loop.deflection().reshape(shape), self._loop.power().reshape(shape)
+
+    def cuff_snapshot(self) -> np.ndarray:
+        """The last evaluation's cuff state (4, 6, 6): y, ẏ, the child's wrench, damping.
+
+        A view, overwritten by the next evaluation: copy it to keep it (`cuff_log` reads rows).
+        """
+        return self._loop._out_state
+
+    @staticmethod
+    def cuff_log(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`brace_wrenches` and `brace_state` of many `cuff_snapshot` rows (k, 4, 6, 6) at once.
+
+        Returns:
+            The child's wrenches (k, 2, 3, 6) [N, N·m], deflections |p| (k, 2, 3) [m] and the
+            dampers' power (k, 2, 3) [W].
+        """
+        shape = (len(rows), len(SIDES), len(BRACE_NAMES))
+        wrenches = rows[:, 2].reshape(*shape, 6)
+        deflection = np.linalg.norm(rows[:, 0, :, :3], axis=-1).reshape(shape)
+        power = np.sum(rows[:, 3] * rows[:, 1] ** 2, axis=-1).reshape(shape)
+        return wrenches, deflection, power
 
     def brace_errors(self, q: np.ndarray) -> np.ndarray:
         """Pose error of every brace [max |log6| component, m and rad], shape (6,)."""

@@ -27,6 +27,7 @@ from collections.abc import Callable
 import numpy as np
 from tqdm import tqdm
 
+from . import implicit_kernels as kernels
 from .integrate import MAX_SPEED
 from .linearize import Linear
 
@@ -123,6 +124,7 @@ class _Matrix:
 
     def __init__(self, linear: Callable, scheme, plant=None) -> None:
         self.linear, self.scheme, self.plant = linear, scheme, plant
+        self.packed = np.array(scheme)  # for the compiled arithmetic
         self.h = None
         self.age = 0
         self.inverse = self.mass = self.weight = None
@@ -170,7 +172,8 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
     unbalanced, M (f(q̈₁) − q̈₁), and the drives' update (weighted into the torque it makes)
     are below `FORCE_TOLERANCE`. The prediction (`_guesses`): q̈ extrapolated linearly, or q̈
     plus ``shift`` (the reference acceleration's change over the step: the deviation from it
-    held), whichever came nearer the last step's q̈₁ (``stats.predictor``).
+    held), whichever came nearer the last step's q̈₁ (``stats.predictor``). The arithmetic
+    around each evaluation is compiled (`implicit_kernels`).
     """
     alpha_m, alpha_f, gamma, beta = scheme
     q, v, s, sdot, aux, acc, slope, s_slope = state
@@ -178,38 +181,41 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
     x = guesses[stats.predictor if stats.predictor < len(guesses) else 0].copy()
     # a₁ = a₀ + c x, q₁ = q₀ + c_q x, q̇₁ = q̇₀ + c_v x for the iterate x of q̈₁
     c = (1.0 - alpha_f) / (1.0 - alpha_m)
-    a0 = (alpha_f * acc - alpha_m * aux) / (1.0 - alpha_m)
-    q0 = q + h * v + h * h * ((0.5 - beta) * aux + beta * a0)
-    v0 = v + h * ((1.0 - gamma) * aux + gamma * a0)
+    q0, v0, a0 = np.empty_like(q), np.empty_like(v), np.empty_like(acc)
+    kernels.predict(q, v, acc, aux, h, matrix.packed, q0, v0, a0)
     c_q, c_v = h * h * beta * c, h * gamma * c
     s1 = None if s is None else s + h * sdot
     if s_slope is not None:  # the trapezoidal rule with ṡ₁ extrapolated
         s1 = s1 + 0.5 * h * h * s_slope
     if s is not None:
         s_known = s + 0.5 * h * sdot
-    nv = len(x)
+    x_next = np.empty_like(x)
+    s_next = None if s is None else np.empty_like(s)
     for iteration in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (counted below)
-        q1, v1 = q0 + c_q * x, v0 + c_v * x
+        q1, v1 = np.empty_like(q0), np.empty_like(v0)
+        kernels.state(x, q0, v0, c_q, c_v, q1, v1)
         acc1, sdot1, out1 = f(q1, v1, s1, j)
         if iteration == 1:  # the matrix at the predicted end of the step, where the iterates are
             inverse, mass, weight = matrix.at(q1, h)
         if matrix.outdated():  # a foot lifted off or landed on its sole: the springs changed
             inverse, mass, weight = matrix.rebuild(q1, h)
         used, s_used = x, s1
-        residual = mass @ (acc1 - x)  # the generalised force left unbalanced [N·m]
-        done = abs(residual).max() <= FORCE_TOLERANCE
         if s is None:
-            x = x + inverse @ residual
+            unbalanced = kernels.correct(x, acc1, mass, inverse, x_next)
+            done = unbalanced <= FORCE_TOLERANCE
         else:
-            delta = inverse @ np.concatenate([residual, s_known + 0.5 * h * sdot1 - s1])
-            x = x + delta[:nv]
-            s1 = s1 + delta[nv:]
-            done = done and abs(weight * delta[nv:]).max() <= FORCE_TOLERANCE
+            target = s_known + 0.5 * h * sdot1
+            unbalanced, drive = kernels.correct_drives(
+                x, acc1, s1, target, mass, inverse, weight, x_next, s_next
+            )
+            done = unbalanced <= FORCE_TOLERANCE and drive <= FORCE_TOLERANCE
+            s1, s_next = s_next, np.empty_like(s_next)
+        x, x_next = x_next, np.empty_like(x_next)
         if done:
             break
     else:
         stats.unconverged += 1
-        stats.unbalanced = max(stats.unbalanced, float(abs(residual).max()))
+        stats.unbalanced = max(stats.unbalanced, float(unbalanced))
     if iteration > SLOW_ITERATIONS:
         matrix.stale()
     stats.iterations += iteration
@@ -218,7 +224,7 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
     # the last evaluation's state (its update is below the tolerance), so the logged outputs
     # are those of the logged state
     if len(guesses) > 1:  # the next step starts from the guess that was nearer this one's q̈₁
-        stats.predictor = int(np.argmin([np.abs(used - g).max() for g in guesses]))
+        stats.predictor = int(np.argmin([kernels.distance(used, g) for g in guesses]))
     s_slope = None if s is None else (sdot1 - sdot) / h
     aux1 = a0 + c * used
     return (q1, v1, s_used, sdot1, aux1, used, (used - acc) / h, s_slope), acc1, out1

@@ -1,0 +1,133 @@
+"""The implicit step's per-iteration arithmetic in compiled calls (numba).
+
+One generalized-α step (`sim.implicit`) is a few evaluations of the run's right-hand side and,
+around each, a dozen vector operations on 20 to 26 numbers: the iterate's state, the
+generalised force it leaves unbalanced, the Newton correction. Each numpy call costs about a
+microsecond whatever its size, so these few lines took a fifth of a compliant run; here they
+are two calls. The formulas are `implicit._advance`'s.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def predict(q, v, acc, aux, h, scheme, q0, v0, a0):
+    """The parts of q₁, q̇₁, a₁ that do not depend on the iterate x of q̈₁.
+
+    With c = (1 − α_f)/(1 − α_m): a₁ = a₀ + c x, q₁ = q₀ + h²βc x, q̇₁ = q̇₀ + hγc x.
+
+    Args:
+        q: The step's start: positions [rad].
+        v: Rates [rad/s].
+        acc: q̈ [rad/s²].
+        aux: The auxiliary acceleration a [rad/s²].
+        h: The step [s].
+        scheme: (α_m, α_f, γ, β).
+        q0: Written: q₀ [rad].
+        v0: Written: q̇₀ [rad/s].
+        a0: Written: a₀ [rad/s²].
+    """
+    alpha_m, alpha_f, gamma, beta = scheme[0], scheme[1], scheme[2], scheme[3]
+    for i in range(q.shape[0]):
+        a0[i] = (alpha_f * acc[i] - alpha_m * aux[i]) / (1.0 - alpha_m)
+        q0[i] = q[i] + h * v[i] + h * h * ((0.5 - beta) * aux[i] + beta * a0[i])
+        v0[i] = v[i] + h * ((1.0 - gamma) * aux[i] + gamma * a0[i])
+
+
+@nb.njit(cache=True)
+def state(x, q0, v0, c_q, c_v, q1, v1):
+    """q₁ = q₀ + c_q x and q̇₁ = q̇₀ + c_v x, written into ``q1`` and ``v1``."""
+    for i in range(x.shape[0]):
+        q1[i] = q0[i] + c_q * x[i]
+        v1[i] = v0[i] + c_v * x[i]
+
+
+@nb.njit(cache=True)
+def correct(x, acc1, mass, inverse, x_next):
+    """One simplified-Newton correction of q̈₁ without drive states.
+
+    The residual r = M (f(x) − x) [N·m]; x_next = x + A⁻¹ r. Returns max |r|.
+    """
+    n = x.shape[0]
+    gap = acc1 - x
+    residual = mass @ gap
+    worst = 0.0
+    for i in range(n):
+        worst = max(worst, abs(residual[i]))
+    step = inverse @ residual
+    for i in range(n):
+        x_next[i] = x[i] + step[i]
+    return worst
+
+
+@nb.njit(cache=True)
+def correct_drives(x, acc1, s1, s_target, mass, inverse, weight, x_next, s_next):
+    """`correct` with the drives' states solved alongside (trapezoidal rule).
+
+    Residuals (M (f(x) − x), s_target − s₁) with s_target = s + ½h(ṡ + ṡ₁); the correction
+    (δq̈, δs) = A⁻¹ of them. Returns (max |r_a| [N·m], max |weight · δs| [N·m]).
+    """
+    n, ns = x.shape[0], s1.shape[0]
+    gap = acc1 - x
+    rhs = np.empty(n + ns)
+    rhs[:n] = mass @ gap
+    worst = 0.0
+    for i in range(n):
+        worst = max(worst, abs(rhs[i]))
+    for i in range(ns):
+        rhs[n + i] = s_target[i] - s1[i]
+    delta = inverse @ rhs
+    drive = 0.0
+    for i in range(n):
+        x_next[i] = x[i] + delta[i]
+    for i in range(ns):
+        s_next[i] = s1[i] + delta[n + i]
+        drive = max(drive, abs(weight[i] * delta[n + i]))
+    return worst, drive
+
+
+@nb.njit(cache=True)
+def distance(a, b):
+    """Max |a − b|."""
+    worst = 0.0
+    for i in range(a.shape[0]):
+        worst = max(worst, abs(a[i] - b[i]))
+    return worst
+
+
+@nb.njit(cache=True)
+def pid_torque(state, limit, out):
+    """The torque loops' delivered torques, saturated (`actuator.ActuatorBank.torque`)."""
+    for i in range(out.shape[0]):
+        out[i] = min(max(state[i], -limit[i]), limit[i])
+
+
+@nb.njit(cache=True)
+def pid_derivative(state, tau_ref, gains, out):
+    """`actuator.ActuatorBank.derivative` on per-actuator arrays.
+
+    Args:
+        state: (3n,) delivered torque [N·m], error integral [N·m·s], derivative filter [N·m].
+        tau_ref: (n,) reference torques [N·m].
+        gains: (6, n) rows kp, ki, kd, derivative cutoff [rad/s], torque limit [N·m], time
+            constant [s].
+        out: (3n,) written: the state's rate.
+    """
+    n = tau_ref.shape[0]
+    for i in range(n):
+        kp, ki, kd, cutoff = gains[0, i], gains[1, i], gains[2, i], gains[3, i]
+        limit, tc = gains[4, i], gains[5, i]
+        tau = state[i]
+        error = tau_ref[i] - min(max(tau, -limit), limit)
+        derivative = cutoff * (error - state[2 * n + i]) if kd != 0.0 else 0.0
+        u = kp * error + ki * state[n + i] + kd * derivative
+        saturated = abs(u) > limit
+        u = min(max(u, -limit), limit)
+        out[i] = (u - tau) / tc
+        # conditional integration: no wind-up while saturated in the error's sense
+        wind = saturated and np.sign(u) == np.sign(error)
+        out[n + i] = 0.0 if wind else error
+        out[2 * n + i] = derivative

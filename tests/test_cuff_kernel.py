@@ -1,0 +1,126 @@
+"""The compiled kernels against what they replace: Pinocchio's kinematics and SO(3) algebra, and
+the numpy formulas of the torque loops and the implicit step's Newton correction."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from prlle_pin.sim import cuff_kernel, implicit_kernels
+from prlle_pin.sim.actuator import ActuatorBank, ActuatorModel, TorquePID
+from prlle_pin.sim.compliant import CompliantCoupledPlant
+
+from .conftest import params_for
+
+
+@pytest.mark.parametrize("misalignment", [None, {"knee": 0.02, "hip_sagittal": 0.01}])
+def test_the_kernel_kinematics_are_pinocchios(misalignment):
+    """Every joint's world placement and local twist agree with ``forwardKinematics``."""
+    plant = CompliantCoupledPlant(params_for("boy10"), misalignment=misalignment)
+    model, data = plant.model, plant.data
+    tables = cuff_kernel.KinematicTables(model, [])
+    nj = model.njoints
+    rot, pos, twist = np.empty((nj, 3, 3)), np.empty((nj, 3)), np.empty((nj, 6))
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q, v = rng.uniform(-1.5, 1.5, model.nq), rng.uniform(-5.0, 5.0, model.nv)
+        pin.forwardKinematics(model, data, q, v)
+        cuff_kernel.kinematics(q, v, *tables.joints(), rot, pos, twist)
+        for i in range(nj):
+            np.testing.assert_allclose(rot[i], data.oMi[i].rotation, atol=1e-13)
+            np.testing.assert_allclose(pos[i], data.oMi[i].translation, atol=1e-13)
+            np.testing.assert_allclose(twist[i], data.v[i].vector, atol=1e-12)
+
+
+def test_the_kernel_refuses_a_joint_it_does_not_know():
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), "slider")
+    with pytest.raises(ValueError, match="slider"):
+        cuff_kernel.KinematicTables(model, [])
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-6, 3e-4, 0.2, 1.5, 3.0, np.pi - 1e-3])
+def test_the_kernel_log3_and_jlog3_are_pinocchios(angle):
+    """log₃ and J_log₃ at small, ordinary and near-π angles, about a skew axis."""
+    axis = np.array([0.3, -0.5, 0.81])
+    axis /= np.linalg.norm(axis)
+    r = pin.exp3(angle * axis)
+    w, jac = np.empty(3), np.empty((3, 3))
+    theta = cuff_kernel._log3(r, w)
+    cuff_kernel._jlog3(theta, w, jac)
+    assert theta == pytest.approx(angle, abs=1e-12)
+    np.testing.assert_allclose(w, pin.log3(r), atol=1e-9 if angle > 3.0 else 1e-13)
+    # Pinocchio's closed form cancels near 1e-4 rad (about 1e-10 there; the kernel's series
+    # is exact), and both lose digits near π
+    np.testing.assert_allclose(jac, pin.Jlog3(r), atol=1e-6 if angle > 3.0 else 1e-9)
+    # the derivative itself: log₃(R exp₃(ε e_k)) − log₃(R) ≈ ε J_log₃ e_k
+    if angle < 3.0:
+        eps = 1e-7
+        for k in range(3):
+            step = np.zeros(3)
+            step[k] = eps
+            moved = np.empty(3)
+            cuff_kernel._log3(r @ pin.exp3(step), moved)
+            np.testing.assert_allclose((moved - w) / eps, jac[:, k], atol=1e-6)
+
+
+def _numpy_pid(bank, state, tau_ref):
+    """The torque loops' rate in numpy (the formulas the kernel replaced)."""
+    g = bank._gains
+    kp, ki, kd, cutoff, limit, tc = g
+    n = bank.n
+    tau, integral, filt = state[:n], state[n : 2 * n], state[2 * n :]
+    error = tau_ref - np.clip(tau, -limit, limit)
+    derivative = np.where(kd != 0.0, cutoff * (error - filt), 0.0)
+    u = kp * error + ki * integral + kd * derivative
+    saturated = np.abs(u) > limit
+    u = np.clip(u, -limit, limit)
+    integrate = ~(saturated & (np.sign(u) == np.sign(error)))
+    return np.concatenate([(u - tau) / tc, np.where(integrate, error, 0.0), derivative])
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_the_pid_kernel_gives_the_numpy_loops(shared):
+    """Delivered torque and state rate, saturated and not, one model for all or one each."""
+    act = ActuatorModel(time_constant=0.01, torque_limit=20.0)
+    pid = TorquePID(kp=2.0, ki=50.0, kd=0.01, derivative_cutoff=150.0)
+    if shared:
+        bank = ActuatorBank(4, act, pid)
+    else:
+        acts = [
+            ActuatorModel(time_constant=0.005 * (i + 1), torque_limit=10.0 + i) for i in range(4)
+        ]
+        pids = [TorquePID(kp=1.0 + i, ki=20.0, kd=0.0 if i % 2 else 0.02) for i in range(4)]
+        bank = ActuatorBank(4, acts, pids)
+    rng = np.random.default_rng(2)
+    for scale in (1.0, 40.0):  # within the limits, and far past them
+        state = scale * rng.standard_normal(12)
+        ref = scale * rng.standard_normal(4)
+        np.testing.assert_allclose(bank.derivative(state, ref), _numpy_pid(bank, state, ref))
+        limit = bank._gains[4]
+        np.testing.assert_allclose(bank.torque(state), np.clip(state[:4], -limit, limit))
+
+
+def test_the_newton_kernels_give_the_numpy_correction():
+    """``correct`` and ``correct_drives``: the residual, the step and the stop's two measures."""
+    rng = np.random.default_rng(4)
+    n, ns = 20, 6
+    x, acc1 = rng.standard_normal(n), rng.standard_normal(n)
+    mass = rng.standard_normal((n, n))
+    inverse = rng.standard_normal((n + ns, n + ns))
+    out = np.empty(n)
+    worst = implicit_kernels.correct(x, acc1, mass, inverse[:n, :n].copy(), out)
+    residual = mass @ (acc1 - x)
+    assert worst == pytest.approx(np.abs(residual).max())
+    np.testing.assert_allclose(out, x + inverse[:n, :n] @ residual)
+    s1, target, weight = rng.standard_normal(ns), rng.standard_normal(ns), rng.random(ns)
+    s_out = np.empty(ns)
+    worst, drive = implicit_kernels.correct_drives(
+        x, acc1, s1, target, mass, inverse, weight, out, s_out
+    )
+    delta = inverse @ np.concatenate([residual, target - s1])
+    assert worst == pytest.approx(np.abs(residual).max())
+    assert drive == pytest.approx(np.abs(weight * delta[n:]).max())
+    np.testing.assert_allclose(out, x + delta[:n])
+    np.testing.assert_allclose(s_out, s1 + delta[n:])
