@@ -124,3 +124,31 @@ def test_the_newton_kernels_give_the_numpy_correction():
     assert drive == pytest.approx(np.abs(weight * delta[n:]).max())
     np.testing.assert_allclose(out, x + delta[:n])
     np.testing.assert_allclose(s_out, s1 + delta[n:])
+
+
+@pytest.mark.parametrize("tree", ["coupled", "lumped"])
+def test_the_compiled_ground_load_is_pinocchios(tree):
+    """The ground's Jᵀf on a plant's and a controller's model: kernel against frame Jacobians."""
+    from prlle_pin.sim.gait import as_gait
+    from prlle_pin.sim.plant import LumpedPlant
+    from prlle_pin.sim.walking_loads import FootLoad, LoadGrid, WalkingLoads, ankle_ids
+
+    params = params_for("boy10")
+    gait = as_gait("normative:free", params)
+    grid = LoadGrid(WalkingLoads(params, gait), 100, gait.period / 100)
+    if tree == "coupled":
+        model = CompliantCoupledPlant(params).model
+        feet = FootLoad(model, ankle_ids(model, "exo"))
+    else:
+        model = LumpedPlant(params).model
+        feet = FootLoad(model, ankle_ids(model, "lumped"))
+    rng = np.random.default_rng(8)
+    assert feet._tables is not None
+    nv = feet.model.nv
+    largest = 0.0
+    for j in range(0, len(grid.gravity), 7):  # both feet loaded, one, and none
+        q = rng.uniform(-0.8, 0.8, nv)
+        expected = feet.pinocchio_generalized_at(q, grid, j)
+        np.testing.assert_allclose(feet.generalized_at(q, grid, j), expected, atol=1e-10)
+        largest = max(largest, np.abs(expected).max())
+    assert largest > 50.0  # the stance load, in N·m

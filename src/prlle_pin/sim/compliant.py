@@ -24,6 +24,7 @@ from ..model.parameters import ModelParameters
 from ..model.urdf import BRACE_FRAMES
 from ..naming import BRACE_NAMES, SIDES
 from .braces import coupled_model
+from .cuff_kernel import cuff_stiffness
 from .cuff_loop import CuffLoop
 from .cuffs import (
     FOOT_ROWS,
@@ -89,18 +90,6 @@ class BraceCompliance:
         )
 
 
-def _support_signs(model: pin.Model, frames) -> np.ndarray:
-    """(cuffs, nv): +1 at the joints moving each cuff's device frame, −1 at its child frame's."""
-    signs = np.zeros((len(frames), model.nv))
-    for i, (c, e) in enumerate(frames):
-        for frame, sign in ((e, 1.0), (c, -1.0)):
-            for joint in model.supports[model.frames[frame].parentJoint]:
-                if joint > 0:
-                    start = model.idx_vs[joint]
-                    signs[i, start : start + model.nvs[joint]] += sign
-    return signs
-
-
 class CompliantCoupledPlant:
     """Child and exoskeleton trees of both legs joined by compliant cuffs (20 joints).
 
@@ -143,7 +132,6 @@ class CompliantCoupledPlant:
         self._jacobian_data = m.createData()
         self._loop = CuffLoop(m, self._frames, self._k, self._d)
         self._lower = np.tril_indices(m.nv, -1)
-        self._support_signs = _support_signs(m, self._frames)
         self._acting: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     def _frame_state(self, q: np.ndarray, v: np.ndarray | None):
@@ -245,31 +233,29 @@ class CompliantCoupledPlant:
         mass = pin.crba(m, d, q).copy()
         lower = self._lower
         mass[lower] = mass.T[lower]  # crba fills the upper triangle
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
-        omf = d.oMf
-        # J_rel = Ad(ᶜM_e) J_e − J_c (local) = Ad(ᵒM_c⁻¹)(J_e − J_c) in the world: data.J's
-        # columns of each frame's supporting joints, signed (+ device, − child)
-        to_c = np.array([omf[c].toActionMatrixInverse() for c, _e in self._frames])
-        j = (to_c @ (d.J[None] * self._support_signs[:, None, :])).reshape(-1, m.nv)
         # the springs acting here: each sole, or its instep strap where the sole's force would
         # pull (`cuffs.sole_presses`), as the last evaluation found them (at this q in the
         # implicit step); without one, from the displacement p in C alone
         if self._loop.ready():
-            pressing = np.array(self._loop.pressing)
+            key = self._loop.pressing
+            pressing = np.array(key)
         else:
+            pin.framesForwardKinematics(m, d, q)
+            omf = d.oMf
             offsets = [omf[c].actInv(omf[e]).translation for c, e in self._frames]
             pressing = SOLE_SIGNS * np.array(offsets)[FOOT_ROWS, SOLE_AXIS] >= 0.0
-        self.linearised_at = key = tuple(pressing)
+            key = tuple(bool(p) for p in pressing)
+        self.linearised_at = key
         springs = self._acting.get(key)
         if springs is None:  # four combinations at most
             springs = self._acting[key] = (
-                unilateral_sole(self._k, pressing).reshape(-1, 1),
-                unilateral_sole(self._d, pressing).reshape(-1, 1),
+                unilateral_sole(self._k, pressing),
+                unilateral_sole(self._d, pressing),
             )
-        k, damping = springs
-        kq = j.T @ (k * j)
-        dq = j.T @ (damping * j)
+        kq, dq = np.empty_like(mass), np.empty_like(mass)
+        # J_rel = Ad(ᶜM_e) J_e − J_c (local) = Ad(ᵒM_c⁻¹)(J_e − J_c) in the world, compiled
+        # (`cuff_kernel.cuff_stiffness`; `tests/test_cuffs.py` checks it by frame Jacobians)
+        cuff_stiffness(q, *self._loop.tables(), *springs, kq, dq)
         return mass, kq, dq
 
     def contact_state(self) -> tuple:

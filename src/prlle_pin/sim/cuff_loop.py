@@ -66,6 +66,10 @@ class CuffLoop:
         self._ready = True
         return self._tau
 
+    def tables(self) -> tuple:
+        """The kernel's joint and frame tables (`cuff_kernel.KinematicTables`)."""
+        return self._joints, self._frames
+
     def child_wrenches(self) -> np.ndarray:
         """(n, 6) the last wrench on the child, in the child's brace frame (f [N], τ [N·m])."""
         return self._out_state[2].copy()

@@ -131,3 +131,49 @@ def pid_derivative(state, tau_ref, gains, out):
         wind = saturated and np.sign(u) == np.sign(error)
         out[n + i] = 0.0 if wind else error
         out[2 * n + i] = derivative
+
+
+@nb.njit(cache=True)
+def loop_feedback(total, ex, cx, upper_e, upper_c, terms, gains, ref_q, ref_v):
+    """Add the controllers' and passive joints' feedback to the cuffs' K_q and D_q.
+
+    `linearize.LoopLinearization`'s blocks: ∂τ_ref/∂(q_e, q̇_e) = −(C M_e + diag(feed))
+    (K_p, K_d) of the device's controller; τ_exo's own derivatives (the passive joints' springs
+    and dampers, the motors' τ_ref unless a PID holds the torque); the child's −τ_exo and its
+    computed torque's M_c (K_p, K_d).
+
+    Args:
+        total: (2, nv, nv) K_q and D_q of the plant, added to.
+        ex: (n,) the device's joints in the plant's order.
+        cx: (n,) the child's.
+        upper_e: (n, n) the internal model's M at q_e, its upper triangle read (``crba``).
+        upper_c: (n, n) the same at q_c.
+        terms: (4, n) rows: the rotors' feed-forward (1 − C) N²J_m, the passive joints' spring
+            [N·m/rad] and damper [N·m·s/rad], 1 at a motor whose torque follows τ_ref.
+        gains: (5, n) rows: C, the device's K_p and K_d, the child's K_p and K_d.
+        ref_q: (n, n) written: ∂τ_ref/∂q_e.
+        ref_v: (n, n) written: ∂τ_ref/∂q̇_e.
+    """
+    n = ex.shape[0]
+    for a in range(n):
+        for b in range(n):
+            lo, hi = min(a, b), max(a, b)
+            scale = gains[0, a] * upper_e[lo, hi] + (terms[0, a] if a == b else 0.0)
+            ref_q[a, b] = -scale * gains[1, b]
+            ref_v[a, b] = -scale * gains[2, b]
+    for a in range(n):
+        follows = terms[3, a] != 0.0
+        for b in range(n):
+            if follows:
+                exo_q, exo_v = ref_q[a, b], ref_v[a, b]
+            elif a == b:
+                exo_q, exo_v = -terms[1, a], -terms[2, a]
+            else:
+                exo_q, exo_v = 0.0, 0.0
+            m_c = upper_c[min(a, b), max(a, b)]
+            total[0, ex[a], ex[b]] -= exo_q
+            total[0, cx[a], ex[b]] += exo_q
+            total[0, cx[a], cx[b]] += m_c * gains[3, b]
+            total[1, ex[a], ex[b]] -= exo_v
+            total[1, cx[a], ex[b]] += exo_v
+            total[1, cx[a], cx[b]] += m_c * gains[4, b]

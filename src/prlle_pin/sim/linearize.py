@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .implicit_kernels import loop_feedback
+
 
 @dataclass
 class Linear:
@@ -88,12 +90,16 @@ class LoopLinearization:
         self.ex, self.cx = run.ex, run.cx
         self.motor = np.flatnonzero(loop.drives.motor)
         self._data = run.internal.createData()
-        self._lower = np.tril_indices(run.internal.nv, -1)
-        self._blocks = [
-            np.ix_(self.ex, self.ex),
-            np.ix_(self.cx, self.ex),
-            np.ix_(self.cx, self.cx),
-        ]
+        self._data_c = run.internal.createData()
+        n = len(self.ex)
+        feed = np.zeros(n) if loop.feed is None else np.broadcast_to(loop.feed, (n,))
+        follows = np.zeros(n)
+        if loop.drives.bank is None:  # ideal or saturating drives: τ_exo = τ_ref at the motors
+            follows[self.motor] = 1.0
+        self._terms = np.array([feed, loop.spring, loop.damper, follows], dtype=float)
+        dev, child = loop.device_ctc, loop.child_ctc
+        assist = np.full(n, float(loop.assist))
+        self._gains = np.array([assist, dev.kp, dev.kd, child.kp, child.kd], dtype=float)
         bank = loop.drives.bank
         self.drive = None
         if bank is not None:
@@ -110,34 +116,19 @@ class LoopLinearization:
                 [ones, bank._ki * ones, np.abs(bank._kd * bank._cutoff) * ones]
             )
 
-    def _mass(self, q: np.ndarray) -> np.ndarray:
-        """The internal model's M [kg·m²] at lumped q (rotors included)."""
-        mass = pin.crba(self.run.internal, self._data, q).copy()
-        mass[self._lower] = mass.T[self._lower]  # crba fills the upper triangle
-        return mass
-
     def __call__(self, q: np.ndarray) -> Linear:
         """The derivatives of f at the plant's q [rad]."""
         loop, ex, cx = self.loop, self.ex, self.cx
         mass, stiffness, damping = self.plant.joint_stiffness(q)
-        m_e, m_c = self._mass(q[ex]), self._mass(q[cx])
-        dev, child = loop.device_ctc, loop.child_ctc
-        # ∂τ_ref/∂(q_e, q̇_e): C M_e (−K_p, −K_d), the rotors' feed-forward (1 − C) N²J_m too
-        scale = loop.assist * m_e
-        if loop.feed is not None:
-            scale = scale + np.diag(loop.feed)
-        ref_q, ref_v = -scale * dev.kp, -scale * dev.kd
-        # τ_exo's own derivatives: the passive joints' springs; the motors' τ_ref unless a PID
-        exo_q, exo_v = -np.diag(loop.spring), -np.diag(loop.damper)
+        internal = self.run.internal
+        upper_e = pin.crba(internal, self._data, q[ex])  # upper triangles, read as symmetric
+        upper_c = pin.crba(internal, self._data_c, q[cx])
+        total = np.array([stiffness, damping])
+        ref_q, ref_v = np.empty((2, len(ex), len(ex)))
+        loop_feedback(total, ex, cx, upper_e, upper_c, self._terms, self._gains, ref_q, ref_v)
+        stiffness, damping = total
         bank = loop.drives.bank
         motor = self.motor
-        if bank is None:
-            exo_q[motor], exo_v[motor] = ref_q[motor], ref_v[motor]
-        exo_exo, child_exo, child_child = self._blocks
-        for total, exo, gain in ((stiffness, exo_q, child.kp), (damping, exo_v, child.kd)):
-            total[exo_exo] -= exo
-            total[child_exo] += exo
-            total[child_child] += m_c * gain
         if bank is None:
             return Linear(mass, stiffness, damping)
         by_state, by_ref = self.drive

@@ -33,6 +33,7 @@ from .fastpath import GROUND
 from .frontal import SPLITS, check_split
 from .ground import DEFAULT_COP_MODEL, FootGeometry, check_cop_model, foot_reactions
 from .pelvis import PelvisMotion
+from .tree_kernel import KinematicTables, point_forces
 
 #: Vertical force (fraction of body weight) above which a foot's CoP is logged (the data's mean
 #: vertical force stays near 0.0006 BW through swing, not exactly zero).
@@ -205,6 +206,11 @@ class FootLoad:
             self._down[s] = r.T @ np.array([0.0, 0.0, -1.0])
             self._lateral[s] = r.T @ np.array([0.0, -1.0 if s == "right" else 1.0, 0.0])
         self._grid: tuple = (None, {}, {})
+        try:  # the compiled Jᵀf (`tree_kernel.point_forces`) for the project's revolute trees
+            self._tables = KinematicTables(self.model, []).joints()
+        except ValueError:
+            self._tables = None
+        self._packed: tuple = (None, None)
 
     def point(self, side: str, along: float, depth: float, lateral: float = 0.0) -> np.ndarray:
         """A foot point in the ankle's body frame: ahead, below and lateral of the ankle [m]."""
@@ -225,12 +231,34 @@ class FootLoad:
             self._grid = (grid, points, loaded)
         return self._grid[1], self._grid[2]
 
+    def _packed_grid(self, grid: LoadGrid) -> tuple:
+        """Every foot's ankle, CoP (in the ankle's frame) and force per half-step, as arrays."""
+        if self._packed[0] is not grid:
+            points, _loaded = self._points(grid)
+            sides = [s for s in grid.force if s in self.ankles]
+            bodies = np.array([self.ankles[s] for s in sides], dtype=np.int64)
+            at = np.ascontiguousarray(np.stack([points[s] for s in sides], axis=1))
+            force = np.ascontiguousarray(np.stack([grid.force[s] for s in sides], axis=1))
+            self._packed = (grid, (bodies, at, force))
+        return self._packed[1]
+
     def generalized_at(self, q: np.ndarray, grid: LoadGrid, j: int) -> np.ndarray:
         """Σ Jᵀf [N·m] of the ground forces at half-step j of a `LoadGrid`, configuration q.
 
         Each force acts at its centre of pressure, a frame on the foot moved there: Jᵀf with J
-        the point's linear Jacobian in the world-aligned axes the forces are given in.
+        the point's linear Jacobian in the world-aligned axes the forces are given in; compiled
+        for the project's revolute trees (`tree_kernel.point_forces`), Pinocchio's frame
+        Jacobians otherwise (`pinocchio_generalized_at`, which also checks the former).
         """
+        if self._tables is None or not grid.force:
+            return self.pinocchio_generalized_at(q, grid, j)
+        bodies, at, force = self._packed_grid(grid)
+        out = np.empty(self.model.nv)
+        point_forces(q, *self._tables, bodies, at[j], force[j], out)
+        return out
+
+    def pinocchio_generalized_at(self, q: np.ndarray, grid: LoadGrid, j: int) -> np.ndarray:
+        """`generalized_at` by Pinocchio's frame Jacobians."""
         out = np.zeros(self.model.nv)
         if not grid.force:
             return out
