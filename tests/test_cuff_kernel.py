@@ -152,3 +152,40 @@ def test_the_compiled_ground_load_is_pinocchios(tree):
         np.testing.assert_allclose(feet.generalized_at(q, grid, j), expected, atol=1e-10)
         largest = max(largest, np.abs(expected).max())
     assert largest > 50.0  # the stance load, in N·m
+
+
+def test_the_compiled_walking_terms_give_the_python_run(monkeypatch):
+    """A compliant walking run through `walking_kernel` and through the Python terms agree in
+    every logged column, and the moving-base RNEA is Pinocchio's rooted twin's."""
+    from prlle_pin.sim import active_loop
+    from prlle_pin.sim.active import simulate_active
+    from prlle_pin.sim.gait import as_gait
+    from prlle_pin.sim.pelvis_root import PelvisRoot, RootedDynamics
+    from prlle_pin.sim.plant import LumpedPlant
+    from prlle_pin.sim.tree_kernel import inertia_table, rnea_moving_base
+    from prlle_pin.sim.walking_loads import WalkingLoads
+
+    params = params_for("boy10")
+    gait = as_gait("normative:free", params)
+    model = LumpedPlant(params).model
+    model.armature = np.linspace(0.01, 0.1, model.nv)
+    rooted = RootedDynamics(model, PelvisRoot(WalkingLoads(params, gait), 50, gait.period / 50))
+    twist, accel = rooted.base_motion()
+    joints = cuff_kernel.KinematicTables(model, []).joints()
+    rng = np.random.default_rng(1)
+    out = np.empty(model.nv)
+    for j in range(0, 101, 9):
+        q, v, a = (rng.standard_normal(model.nv) for _ in range(3))
+        rnea_moving_base(
+            q, v, a, twist[j], accel[j], joints, inertia_table(model), model.armature, out
+        )
+        np.testing.assert_allclose(out, rooted.rnea(q, v, a, j), atol=1e-11)
+
+    kwargs = {"gait": gait, "duration": 2 * gait.period, "braces": "compliant"}
+    fast = simulate_active(params, 0.3, **kwargs)
+    monkeypatch.setattr(active_loop, "COMPILED_WALKING", False)
+    slow = simulate_active(params, 0.3, **kwargs)
+    assert fast.series.keys() == slow.series.keys()
+    for key, column in slow.series.items():
+        scale = max(1.0, float(np.nanmax(np.abs(column))))
+        np.testing.assert_allclose(fast.series[key], column, atol=1e-9 * scale, err_msg=key)

@@ -26,10 +26,15 @@ from .drives import (
 )
 from .fastpath import MOTIONS
 from .implicit import generalized_alpha
+from .implicit_kernels import split_ideal
 from .integrate import rk4, rk4_closed_loop
 from .linearize import LoopLinearization
 from .plant import LumpedPlant
 from .setup import RunSetup
+from .walking_kernel import CompiledTerms
+
+#: Whether compliant walking runs with ideal drives take `walking_kernel` (tests compare both).
+COMPILED_WALKING = True
 
 #: The actuator models of the active scenario.
 ACTUATORS = ("ideal", "pid", "saturating")
@@ -157,6 +162,8 @@ class ActiveLoop:
         self.one_chain = run.coupled is None and np.array_equal(run.cx, run.ex)
         self.one_call = self.one_chain and self.child_ctc is self.device_ctc
         self._tau_full = np.zeros(run.target.model.nv)
+        self._ideal_gains = None  # `_f_ideal`'s, set when it applies (`_use_ideal_split`)
+        self._compiled = None  # `walking_kernel.CompiledTerms`, where it applies
 
     @property
     def _transverse(self) -> np.ndarray:
@@ -235,7 +242,12 @@ class ActiveLoop:
     def f(self, q, v, s, j):
         """RK4's right-hand side: q̈ [rad/s²], the drives' ṡ and the torques at half-step j."""
         run = self.run
+        if self._compiled is not None:  # compliant walking, ideal drives: one compiled call
+            out, force = self._compiled(q, v, j)
+            return run.target.acceleration(q, v, force), None, (out[0], out[1], out[2])
         tau_ctc, child, foot_e, foot_c, extern = self.terms(q, v, j)
+        if self._ideal_gains is not None:  # coupled, ideal drives: one compiled split
+            return self._f_ideal(q, v, j, tau_ctc, child, foot_e, foot_c, extern)
         ex, cx = run.ex, run.cx
         tau_exo, tau_child, tau_ref, sdot = self.split(
             tau_ctc, child, foot_e, foot_c, q[ex], v[ex], s, j
@@ -252,6 +264,40 @@ class ActiveLoop:
             force = force - correction
         a = run.target.acceleration(q, v, force)
         return a, sdot, (tau_exo, tau_child, tau_ref)
+
+    def _use_ideal_split(self) -> None:
+        """Route `f` through `_f_ideal` on a coupled plant with ideal drives."""
+        drives = self.drives
+        if self.run.coupled is None or drives.bank is not None or drives.limits is not None:
+            self._ideal_gains = None
+            return
+        n = len(self.run.ex)
+        assist = np.full(n, float(self.assist))
+        motor = np.asarray(drives.motor, dtype=float)
+        self._ideal_gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
+        self._no_feed = np.zeros(n)
+        run = self.run
+        walking = run._walking
+        if COMPILED_WALKING and run.root is not None and walking and walking[0].force:
+            self._compiled = CompiledTerms(self, self._ideal_gains)
+
+    def _f_ideal(self, q, v, j, tau_ctc, child, foot_e, foot_c, extern):
+        """`f` on the coupled plant with ideal drives (`implicit_kernels.split_ideal`)."""
+        run = self.run
+        ex, cx = run.ex, run.cx
+        qe, ve = q[ex], v[ex]
+        feed = self._no_feed
+        if self.feed is not None:
+            qd, vd, ad = run.desired
+            feed = self.feed * self.device_ctc.command(qe, ve, qd[j], vd[j], ad[j])
+        correction = run.correction(q, v, j)
+        force = extern - correction if correction is not None else extern.copy()
+        out = np.empty((3, len(ex)))
+        split_ideal(
+            tau_ctc, child, foot_e, foot_c, feed, qe, ve, self._ideal_gains, ex, cx, out, force
+        )
+        a = run.target.acceleration(q, v, force)
+        return a, None, (out[0], out[1], out[2])
 
     def record(self, k, q, v, _s, a, out):
         """Log step k."""
@@ -283,6 +329,7 @@ class ActiveLoop:
         if closed:
             self._closed_loop(bar)
             return
+        self._use_ideal_split()
         q0 = np.zeros(run.target.model.nv)
         bank = self.drives.bank
         s0 = None if bank is None else np.zeros(bank.state_size)
@@ -373,6 +420,40 @@ class _RawRows:
         self.q, self.v, self.a = (np.zeros((n + 1, nv)) for _ in range(3))
         self.out = None
         self.cuffs = np.zeros((n + 1, *plant.cuff_snapshot().shape))
+
+    def _use_ideal_split(self) -> None:
+        """Route `f` through `_f_ideal` on a coupled plant with ideal drives."""
+        drives = self.drives
+        if self.run.coupled is None or drives.bank is not None or drives.limits is not None:
+            self._ideal_gains = None
+            return
+        n = len(self.run.ex)
+        assist = np.full(n, float(self.assist))
+        motor = np.asarray(drives.motor, dtype=float)
+        self._ideal_gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
+        self._no_feed = np.zeros(n)
+        run = self.run
+        walking = run._walking
+        if COMPILED_WALKING and run.root is not None and walking and walking[0].force:
+            self._compiled = CompiledTerms(self, self._ideal_gains)
+
+    def _f_ideal(self, q, v, j, tau_ctc, child, foot_e, foot_c, extern):
+        """`f` on the coupled plant with ideal drives (`implicit_kernels.split_ideal`)."""
+        run = self.run
+        ex, cx = run.ex, run.cx
+        qe, ve = q[ex], v[ex]
+        feed = self._no_feed
+        if self.feed is not None:
+            qd, vd, ad = run.desired
+            feed = self.feed * self.device_ctc.command(qe, ve, qd[j], vd[j], ad[j])
+        correction = run.correction(q, v, j)
+        force = extern - correction if correction is not None else extern.copy()
+        out = np.empty((3, len(ex)))
+        split_ideal(
+            tau_ctc, child, foot_e, foot_c, feed, qe, ve, self._ideal_gains, ex, cx, out, force
+        )
+        a = run.target.acceleration(q, v, force)
+        return a, None, (out[0], out[1], out[2])
 
     def record(self, k, q, v, _s, a, out):
         """Keep step k."""

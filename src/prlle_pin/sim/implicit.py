@@ -156,6 +156,22 @@ class _Matrix:
         self.age = REFRESH_STEPS
 
 
+#: Whether a step may end on a correction it did not evaluate (`_settled`).
+SETTLE = True
+
+
+def _settled(unbalanced: float, previous: float) -> bool:
+    """Whether the next iterate is within the tolerance, from this iteration's contraction.
+
+    With θ = r_k / r_{k−1} the contraction the last iteration showed, the iterate after this
+    correction leaves about θ r_k, and every later one θ/(1 − θ) r_k in all (Hairer & Wanner,
+    Solving ODEs II, §IV.8, the stopping criterion of simplified Newton iterations): stop when
+    that is below `FORCE_TOLERANCE`.
+    """
+    theta = unbalanced / previous
+    return SETTLE and theta < 1.0 and theta / (1.0 - theta) * unbalanced <= FORCE_TOLERANCE
+
+
 def _guesses(acc, slope, h: float, shift) -> list[np.ndarray]:
     """Newton's candidate starts for q̈₁: q̈ extrapolated linearly, and q̈ moved by ``shift``."""
     out = [acc if slope is None else acc + h * slope]
@@ -191,6 +207,7 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
         s_known = s + 0.5 * h * sdot
     x_next = np.empty_like(x)
     s_next = None if s is None else np.empty_like(s)
+    previous = np.inf  # the last iteration's unbalanced force [N·m]
     for iteration in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (counted below)
         q1, v1 = np.empty_like(q0), np.empty_like(v0)
         kernels.state(x, q0, v0, c_q, c_v, q1, v1)
@@ -203,6 +220,14 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
         if s is None:
             unbalanced = kernels.correct(x, acc1, mass, inverse, x_next)
             done = unbalanced <= FORCE_TOLERANCE
+            if not done and iteration > 1 and _settled(unbalanced, previous):
+                # the correction just computed leaves less than the tolerance (Hairer &
+                # Wanner's stop): take it without evaluating f there
+                used = x_next
+                q1, v1 = np.empty_like(q0), np.empty_like(v0)
+                kernels.state(used, q0, v0, c_q, c_v, q1, v1)
+                done = True
+            previous = unbalanced
         else:
             target = s_known + 0.5 * h * sdot1
             unbalanced, drive = kernels.correct_drives(

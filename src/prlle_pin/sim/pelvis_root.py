@@ -89,6 +89,30 @@ class PelvisRoot:
             g = -sum(world) / loads.mass
         self.gravity = g
 
+    def base_motion(self, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The motion of the frame the root carries about ``centre`` [m], at every half-step.
+
+        Its twist and spatial acceleration (−g folded in), each (2n+1, 6), in its own axes; by
+        Pinocchio on the root joint alone (`RootedDynamics.base_motion`); kept per centre.
+        """
+        key = tuple(np.round(centre, 12))
+        cache = self.__dict__.setdefault("_bases", {})
+        if key not in cache:
+            model = pin.Model()
+            jid = model.addJoint(0, pin.JointModelSphericalZYX(), pin.SE3(np.eye(3), centre), "r")
+            model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+            data = model.createData()
+            shift = pin.SE3(np.eye(3), -centre)  # the carried frame in the root's
+            rows = len(self.q)
+            twist, accel = np.zeros((rows, 6)), np.zeros((rows, 6))
+            for j in range(rows):
+                pin.forwardKinematics(model, data, self.q[j], self.v[j], self.a[j])
+                twist[j] = shift.actInv(data.v[1]).vector
+                accel[j] = shift.actInv(data.a[1]).vector
+                accel[j, :3] -= data.oMi[1].rotation.T @ self.gravity[j]
+            cache[key] = (twist, accel)
+        return cache[key]
+
     def rows(self) -> PelvisRoot:
         """The same motion at the logged rows only (every second half-step)."""
         out = object.__new__(PelvisRoot)
@@ -125,6 +149,16 @@ class RootedDynamics:
         self._v[:3], self._v[3:] = root.v[j], v
         self._a[:3], self._a[3:] = root.a[j], a
         return self._q, self._v, self._a
+
+    def base_motion(self) -> tuple[np.ndarray, np.ndarray]:
+        """The legs' base (the fixed model's world, carried by the root) at every half-step.
+
+        Returns:
+            Its twist (2n+1, 6) and its spatial acceleration with −g folded in (2n+1, 6), in its
+            own frame (linear, angular), for `tree_kernel.rnea_moving_base` on the fixed model.
+        """
+        centre = self.model.jointPlacements[1].translation.copy()
+        return self.root.base_motion(centre)
 
     def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, j: int) -> np.ndarray:
         """The legs' torques [N·m] for q̈ = ``a`` with the root's motion at half-step j."""

@@ -210,3 +210,108 @@ def point_forces(q, parents, axes, rotations, translations, bodies, points, forc
             _cross(arm, forces[i], tmp)
             out[joint - 1] += axis[0] * tmp[0] + axis[1] * tmp[1] + axis[2] * tmp[2]
             joint = parents[joint]
+
+
+def inertia_table(model: pin.Model) -> np.ndarray:
+    """(njoints, 13) each body's mass [kg], centre of mass (3) [m] and inertia about it (9)."""
+    table = np.zeros((model.njoints, 13))
+    for i, inertia in enumerate(model.inertias):
+        table[i, 0] = inertia.mass
+        table[i, 1:4] = inertia.lever
+        table[i, 4:13] = inertia.inertia.reshape(-1)
+    return table
+
+
+@nb.njit(cache=True, inline="always")
+def _motion_cross(v, w, m, mw, out, out_w):
+    """(v, w) × (m, mw) of two motions (linear, angular): (w × m + v × mw, w × mw)."""
+    tmp = np.empty(3)
+    _cross(w, m, out)
+    _cross(v, mw, tmp)
+    for k in range(3):
+        out[k] += tmp[k]
+    _cross(w, mw, out_w)
+
+
+@nb.njit(cache=True)
+def rnea_moving_base(q, v, a, base_v, base_a, joints, inertias, armature, out):
+    """The joint torques [N·m] for q̈ = ``a`` of a revolute tree whose base moves.
+
+    Featherstone's recursive Newton–Euler algorithm, as Pinocchio's ``rnea`` with the tree
+    behind a prescribed base: the base's spatial velocity and acceleration in its own frame
+    (gravity folded into the latter as −g), every motion (linear, angular) and force (force,
+    moment) in the body's frame, the rotors' armature times q̈ added.
+
+    Args:
+        q: Joint angles [rad].
+        v: Rates [rad/s].
+        a: Accelerations [rad/s²].
+        base_v: (6,) the base's twist in its frame (v [m/s], ω [rad/s]).
+        base_a: (6,) its spatial acceleration, −g included [m/s², rad/s²].
+        joints: `KinematicTables.joints`.
+        inertias: `inertia_table`.
+        armature: (nv,) [kg·m²].
+        out: (nv,) written.
+    """
+    parents, axes, rotations, translations = joints
+    nj = parents.shape[0]
+    vel, acc, frc = np.empty((nj, 6)), np.empty((nj, 6)), np.empty((nj, 6))
+    local, turn = np.empty((nj, 3, 3)), np.empty((3, 3))
+    vel[0], acc[0] = base_v, base_a
+    tmp, tmp2, lin, ang = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for i in range(1, nj):
+        p = parents[i]
+        _axis_rotation(axes[i], q[i - 1], turn)
+        _mm(rotations[i], turn, local[i])
+        t = translations[i]
+        for src, dst in ((vel, vel), (acc, acc)):  # ⁱX_p m: (Rᵀ(m − t × m_w), Rᵀ m_w)
+            _cross(t, src[p, 3:], tmp)
+            _sub(src[p, :3], tmp, tmp2)
+            _mtv(local[i], tmp2, dst[i, :3])
+            _mtv(local[i], src[p, 3:], dst[i, 3:])
+        for k in range(3):
+            vel[i, 3 + k] += axes[i, k] * v[i - 1]
+        # a_i += S q̈ + v_i × S q̇ (S q̇ angular only: (v × Sq̇ ang, ω × Sq̇ ang))
+        for k in range(3):
+            tmp[k] = axes[i, k] * v[i - 1]
+        _cross(vel[i, :3], tmp, lin)
+        _cross(vel[i, 3:], tmp, ang)
+        for k in range(3):
+            acc[i, k] += lin[k]
+            acc[i, 3 + k] += ang[k] + axes[i, k] * a[i - 1]
+        # f_i = I a_i + v_i ×* I v_i, with I v = (m (v − c × ω), I_c ω + c × f)
+        mass, lever = inertias[i, 0], inertias[i, 1:4]
+        rot_i = inertias[i, 4:13].reshape((3, 3))
+        for src, dst in ((acc[i], frc[i]), (vel[i], tmp2)):
+            _cross(lever, src[3:], tmp)
+            for k in range(3):
+                lin[k] = mass * (src[k] - tmp[k])
+            _mv(rot_i, src[3:], ang)
+            _cross(lever, lin, tmp)
+            for k in range(3):
+                dst[k] = lin[k]
+                if dst.shape[0] == 6:
+                    dst[3 + k] = ang[k] + tmp[k]
+            if dst.shape[0] == 3:  # the momentum's moment, kept in ``ang``
+                for k in range(3):
+                    ang[k] += tmp[k]
+        # v ×* h = (ω × h_f, ω × h_n + v × h_f) with h = I v = (tmp2, ang)
+        _cross(vel[i, 3:], tmp2, lin)
+        for k in range(3):
+            frc[i, k] += lin[k]
+        _cross(vel[i, 3:], ang, lin)
+        _cross(vel[i, :3], tmp2, tmp)
+        for k in range(3):
+            frc[i, 3 + k] += lin[k] + tmp[k]
+    for i in range(nj - 1, 0, -1):
+        out[i - 1] = (
+            axes[i, 0] * frc[i, 3] + axes[i, 1] * frc[i, 4] + axes[i, 2] * frc[i, 5]
+        ) + armature[i - 1] * a[i - 1]
+        p = parents[i]
+        if p > 0:  # ᵖX_i* f: (R f, R n + t × R f)
+            _mv(local[i], frc[i, :3], lin)
+            _mv(local[i], frc[i, 3:], ang)
+            _cross(translations[i], lin, tmp)
+            for k in range(3):
+                frc[p, k] += lin[k]
+                frc[p, 3 + k] += ang[k] + tmp[k]

@@ -242,6 +242,13 @@ class FootLoad:
             self._packed = (grid, (bodies, at, force))
         return self._packed[1]
 
+    def packed(self, grid: LoadGrid) -> tuple:
+        """(ankles, CoP per half-step in each ankle's frame, force per half-step) as arrays.
+
+        For `tree_kernel.point_forces` (the rows of half-step j: ``points[j]``, ``forces[j]``).
+        """
+        return self._packed_grid(grid)
+
     def generalized_at(self, q: np.ndarray, grid: LoadGrid, j: int) -> np.ndarray:
         """Σ Jᵀf [N·m] of the ground forces at half-step j of a `LoadGrid`, configuration q.
 
