@@ -114,10 +114,12 @@ def test_the_newton_kernels_give_the_numpy_correction():
     residual = mass @ (acc1 - x)
     assert worst == pytest.approx(np.abs(residual).max())
     np.testing.assert_allclose(out, x + inverse[:n, :n] @ residual)
-    s1, target, weight = rng.standard_normal(ns), rng.standard_normal(ns), rng.random(ns)
+    s1, weight = rng.standard_normal(ns), rng.random(ns)
+    known, sdot1, h = rng.standard_normal(ns), rng.standard_normal(ns), 0.01
+    target = known + 0.5 * h * sdot1  # s + ½h(ṡ + ṡ₁)
     s_out = np.empty(ns)
     worst, drive = implicit_kernels.correct_drives(
-        x, acc1, s1, target, mass, inverse, weight, out, s_out
+        x, acc1, s1, known, sdot1, h, mass, inverse, weight, out, s_out
     )
     delta = inverse @ np.concatenate([residual, target - s1])
     assert worst == pytest.approx(np.abs(residual).max())
@@ -155,8 +157,9 @@ def test_the_compiled_ground_load_is_pinocchios(tree):
 
 
 def test_the_compiled_walking_terms_give_the_python_run(monkeypatch):
-    """A compliant walking run through `walking_kernel` and through the Python terms agree in
-    every logged column, and the moving-base RNEA is Pinocchio's rooted twin's."""
+    """Compliant runs through `loop_kernel` and through the Python terms agree in every logged
+    column (walking, and the paper's gait with PIDs), and the moving-base RNEA is Pinocchio's
+    rooted twin's."""
     from prlle_pin.sim import active_loop
     from prlle_pin.sim.active import simulate_active
     from prlle_pin.sim.gait import as_gait
@@ -181,11 +184,74 @@ def test_the_compiled_walking_terms_give_the_python_run(monkeypatch):
         )
         np.testing.assert_allclose(out, rooted.rnea(q, v, a, j), atol=1e-11)
 
-    kwargs = {"gait": gait, "duration": 2 * gait.period, "braces": "compliant"}
-    fast = simulate_active(params, 0.3, **kwargs)
-    monkeypatch.setattr(active_loop, "COMPILED_WALKING", False)
-    slow = simulate_active(params, 0.3, **kwargs)
-    assert fast.series.keys() == slow.series.keys()
-    for key, column in slow.series.items():
-        scale = max(1.0, float(np.nanmax(np.abs(column))))
-        np.testing.assert_allclose(fast.series[key], column, atol=1e-9 * scale, err_msg=key)
+    walking = {"gait": gait, "duration": 2 * gait.period, "braces": "compliant"}
+    # the paper's gait with the torque PIDs and a misaligned knee: no walking loads
+    paper = {"duration": 2.0, "braces": "compliant", "actuator": "pid", "misalignment": "knee=0.02"}
+    for kwargs in (walking, paper):
+        monkeypatch.setattr(active_loop, "COMPILED_WALKING", True)
+        fast = simulate_active(params, 0.3, **kwargs)
+        monkeypatch.setattr(active_loop, "COMPILED_WALKING", False)
+        slow = simulate_active(params, 0.3, **kwargs)
+        assert fast.series.keys() == slow.series.keys()
+        for key, column in slow.series.items():
+            scale = max(1.0, float(np.nanmax(np.abs(column))))
+            # the stiff cuffs turn round-off in a force into 1e-9 of an acceleration
+            np.testing.assert_allclose(fast.series[key], column, atol=1e-7 * scale, err_msg=key)
+
+
+def test_the_newton_inverse_is_the_block_matrix_inverse():
+    """`implicit_kernels.newton_inverse` against numpy's block matrix, with and without drives."""
+    rng = np.random.default_rng(9)
+    nv, ns, h, dq, dv = 20, 6, 0.01, 2e-5, 4e-3
+    mass = np.eye(nv) + 0.1 * rng.standard_normal((nv, nv))
+    damping, stiffness = rng.standard_normal((2, nv, nv))
+    d_in, d_q, d_v, d_s = (
+        rng.standard_normal(shape) for shape in [(nv, ns), (ns, nv), (ns, nv), (ns, ns)]
+    )
+    top = mass + dv * damping + dq * stiffness
+    full = np.block([[top, -d_in], [-0.5 * h * (dq * d_q + dv * d_v), np.eye(ns) - 0.5 * h * d_s]])
+    got = implicit_kernels.newton_inverse(mass, damping, stiffness, dq, dv, h, d_in, d_q, d_v, d_s)
+    np.testing.assert_allclose(got, np.linalg.inv(full), atol=1e-10)
+    empty = np.zeros((nv, 0)), np.zeros((0, nv)), np.zeros((0, nv)), np.zeros((0, 0))
+    got = implicit_kernels.newton_inverse(mass, damping, stiffness, dq, dv, h, *empty)
+    np.testing.assert_allclose(got, np.linalg.inv(top), atol=1e-10)
+
+
+def test_the_carried_root_motion_is_pinocchios():
+    """The pelvis root's Z–Y–X rates carried to the legs' base: closed form against Pinocchio."""
+    from prlle_pin.sim.pelvis_root import _carried_motion, _carried_motion_pinocchio
+
+    rng = np.random.default_rng(0)
+    q, v, a, g = (rng.standard_normal((50, 3)) for _ in range(4))
+    centre = np.array([0.01, -0.02, 0.78])
+    for ours, theirs in zip(
+        _carried_motion(q, v, a, g, centre),
+        _carried_motion_pinocchio(q, v, a, g, centre),
+        strict=True,
+    ):
+        np.testing.assert_allclose(ours, theirs, atol=1e-13)
+
+
+def test_a_step_begins_and_ends_as_the_formulas_say():
+    """`begin_step`'s start and predictor, `end_step`'s a₁, slope and nearer guess."""
+    from prlle_pin.sim.implicit import coefficients
+
+    rng = np.random.default_rng(6)
+    q, v, acc, aux, slope, shift = (rng.standard_normal(20) for _ in range(6))
+    h, scheme = 0.01, np.array(coefficients(0.5))
+    am, af, gamma, beta = scheme
+    for which in (0, 1):
+        x, q0, v0, a0 = (np.empty(20) for _ in range(4))
+        implicit_kernels.begin_step(q, v, acc, aux, slope, shift, which, h, scheme, x, q0, v0, a0)
+        np.testing.assert_allclose(x, acc + (shift if which else h * slope))
+        np.testing.assert_allclose(a0, (af * acc - am * aux) / (1 - am))
+        np.testing.assert_allclose(q0, q + h * v + h * h * ((0.5 - beta) * aux + beta * a0))
+        np.testing.assert_allclose(v0, v + h * ((1 - gamma) * aux + gamma * a0))
+    c = (1 - af) / (1 - am)
+    for target, nearer in ((acc + h * slope, 0), (acc + shift, 1)):
+        used = target + 1e-9
+        aux1, slope1 = np.empty(20), np.empty(20)
+        got = implicit_kernels.end_step(used, acc, a0, c, h, slope, shift, aux1, slope1)
+        assert got == nearer
+        np.testing.assert_allclose(aux1, a0 + c * used)
+        np.testing.assert_allclose(slope1, (used - acc) / h)

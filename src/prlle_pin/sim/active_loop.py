@@ -29,11 +29,11 @@ from .implicit import generalized_alpha
 from .implicit_kernels import split_ideal
 from .integrate import rk4, rk4_closed_loop
 from .linearize import LoopLinearization
+from .loop_kernel import CompiledTerms
 from .plant import LumpedPlant
 from .setup import RunSetup
-from .walking_kernel import CompiledTerms
 
-#: Whether compliant walking runs with ideal drives take `walking_kernel` (tests compare both).
+#: Whether coupled runs take `loop_kernel` where it applies (tests compare both ways).
 COMPILED_WALKING = True
 
 #: The actuator models of the active scenario.
@@ -163,7 +163,7 @@ class ActiveLoop:
         self.one_call = self.one_chain and self.child_ctc is self.device_ctc
         self._tau_full = np.zeros(run.target.model.nv)
         self._ideal_gains = None  # `_f_ideal`'s, set when it applies (`_use_ideal_split`)
-        self._compiled = None  # `walking_kernel.CompiledTerms`, where it applies
+        self._compiled = None  # `loop_kernel.CompiledTerms`, where it applies
 
     @property
     def _transverse(self) -> np.ndarray:
@@ -242,9 +242,9 @@ class ActiveLoop:
     def f(self, q, v, s, j):
         """RK4's right-hand side: q̈ [rad/s²], the drives' ṡ and the torques at half-step j."""
         run = self.run
-        if self._compiled is not None:  # compliant walking, ideal drives: one compiled call
-            out, force = self._compiled(q, v, j)
-            return run.target.acceleration(q, v, force), None, (out[0], out[1], out[2])
+        if self._compiled is not None:  # a coupled plant: one compiled call (`loop_kernel`)
+            out, force, sdot = self._compiled(q, v, s, j)
+            return run.target.acceleration(q, v, force), sdot, (out[0], out[1], out[2])
         tau_ctc, child, foot_e, foot_c, extern = self.terms(q, v, j)
         if self._ideal_gains is not None:  # coupled, ideal drives: one compiled split
             return self._f_ideal(q, v, j, tau_ctc, child, foot_e, foot_c, extern)
@@ -266,20 +266,30 @@ class ActiveLoop:
         return a, sdot, (tau_exo, tau_child, tau_ref)
 
     def _use_ideal_split(self) -> None:
-        """Route `f` through `_f_ideal` on a coupled plant with ideal drives."""
-        drives = self.drives
-        if self.run.coupled is None or drives.bank is not None or drives.limits is not None:
-            self._ideal_gains = None
+        """Route `f` through `loop_kernel` or `_f_ideal` where they apply (a coupled plant).
+
+        The compiled terms take ideal drives or torque PIDs, on a walking gait with the pelvis
+        turning and the ground on or on a gait without walking loads; `_f_ideal` the rest with
+        ideal drives; saturating drives stay on `split`.
+        """
+        drives, run = self.drives, self.run
+        self._ideal_gains = self._compiled = None
+        if run.coupled is None or drives.limits is not None:
             return
-        n = len(self.run.ex)
+        n = len(run.ex)
         assist = np.full(n, float(self.assist))
         motor = np.asarray(drives.motor, dtype=float)
-        self._ideal_gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
-        self._no_feed = np.zeros(n)
-        run = self.run
+        gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
         walking = run._walking
-        if COMPILED_WALKING and run.root is not None and walking and walking[0].force:
-            self._compiled = CompiledTerms(self, self._ideal_gains)
+        if walking:
+            fits = run.root is not None and bool(walking[0].force)
+        else:
+            fits = run.root is None
+        if COMPILED_WALKING and fits:
+            self._compiled = CompiledTerms(self, gains)
+        elif drives.bank is None:
+            self._ideal_gains = gains
+            self._no_feed = np.zeros(n)
 
     def _f_ideal(self, q, v, j, tau_ctc, child, foot_e, foot_c, extern):
         """`f` on the coupled plant with ideal drives (`implicit_kernels.split_ideal`)."""
@@ -422,20 +432,30 @@ class _RawRows:
         self.cuffs = np.zeros((n + 1, *plant.cuff_snapshot().shape))
 
     def _use_ideal_split(self) -> None:
-        """Route `f` through `_f_ideal` on a coupled plant with ideal drives."""
-        drives = self.drives
-        if self.run.coupled is None or drives.bank is not None or drives.limits is not None:
-            self._ideal_gains = None
+        """Route `f` through `loop_kernel` or `_f_ideal` where they apply (a coupled plant).
+
+        The compiled terms take ideal drives or torque PIDs, on a walking gait with the pelvis
+        turning and the ground on or on a gait without walking loads; `_f_ideal` the rest with
+        ideal drives; saturating drives stay on `split`.
+        """
+        drives, run = self.drives, self.run
+        self._ideal_gains = self._compiled = None
+        if run.coupled is None or drives.limits is not None:
             return
-        n = len(self.run.ex)
+        n = len(run.ex)
         assist = np.full(n, float(self.assist))
         motor = np.asarray(drives.motor, dtype=float)
-        self._ideal_gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
-        self._no_feed = np.zeros(n)
-        run = self.run
+        gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
         walking = run._walking
-        if COMPILED_WALKING and run.root is not None and walking and walking[0].force:
-            self._compiled = CompiledTerms(self, self._ideal_gains)
+        if walking:
+            fits = run.root is not None and bool(walking[0].force)
+        else:
+            fits = run.root is None
+        if COMPILED_WALKING and fits:
+            self._compiled = CompiledTerms(self, gains)
+        elif drives.bank is None:
+            self._ideal_gains = gains
+            self._no_feed = np.zeros(n)
 
     def _f_ideal(self, q, v, j, tau_ctc, child, foot_e, foot_c, extern):
         """`f` on the coupled plant with ideal drives (`implicit_kernels.split_ideal`)."""

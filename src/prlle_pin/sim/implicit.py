@@ -64,7 +64,7 @@ class StepStats:
         self.unconverged = 0
         self.steps = 0
         self.unbalanced = 0.0  # the largest force an unconverged step left [N·m]
-        self.predictor = 1  # which of `_guesses` starts the next step (the reference's)
+        self.predictor = 1  # which guess starts the next step (`_advance`; 1: the reference's)
 
     def describe(self) -> dict:
         """Plain data for a run's metadata."""
@@ -106,13 +106,12 @@ def _newton_matrix(lin: Linear, h: float, scheme) -> np.ndarray:
     alpha_m, alpha_f, gamma, beta = scheme
     ratio = (1.0 - alpha_f) / (1.0 - alpha_m)  # ∂a₁/∂q̈₁
     dq, dv = beta * h * h * ratio, gamma * h * ratio
-    top = lin.mass + dv * lin.damping + dq * lin.stiffness
     if lin.drive_state is None:
-        return np.linalg.inv(top)
-    ns = lin.drive_state.shape[0]
-    coupling = -0.5 * h * (dq * lin.drive_q + dv * lin.drive_v)
-    full = np.block([[top, -lin.drive_input], [coupling, np.eye(ns) - 0.5 * h * lin.drive_state]])
-    return np.linalg.inv(full)
+        nv = len(lin.mass)
+        drives = np.zeros((nv, 0)), np.zeros((0, nv)), np.zeros((0, nv)), np.zeros((0, 0))
+    else:
+        drives = lin.drive_input, lin.drive_q, lin.drive_v, lin.drive_state
+    return kernels.newton_inverse(lin.mass, lin.damping, lin.stiffness, dq, dv, h, *drives)
 
 
 class _Matrix:
@@ -172,43 +171,73 @@ def _settled(unbalanced: float, previous: float) -> bool:
     return SETTLE and theta < 1.0 and theta / (1.0 - theta) * unbalanced <= FORCE_TOLERANCE
 
 
-def _guesses(acc, slope, h: float, shift) -> list[np.ndarray]:
-    """Newton's candidate starts for q̈₁: q̈ extrapolated linearly, and q̈ moved by ``shift``."""
-    out = [acc if slope is None else acc + h * slope]
-    if shift is not None:
-        out.append(acc + shift)
-    return out
-
-
 def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepStats, shift=None):
     """One step of ``h`` [s] ending at grid index ``j``: the new state, its q̈ and outputs.
 
     q̈₁ and the drives' s₁ are solved together (one linear solve per iteration), from a
     predicted q̈₁ and s₁ = s + hṡ, until the generalised force the iterate leaves
     unbalanced, M (f(q̈₁) − q̈₁), and the drives' update (weighted into the torque it makes)
-    are below `FORCE_TOLERANCE`. The prediction (`_guesses`): q̈ extrapolated linearly, or q̈
+    are below `FORCE_TOLERANCE`. The prediction (`implicit_kernels.begin_step`): q̈ extrapolated
+    linearly, or q̈
     plus ``shift`` (the reference acceleration's change over the step: the deviation from it
     held), whichever came nearer the last step's q̈₁ (``stats.predictor``). The arithmetic
     around each evaluation is compiled (`implicit_kernels`).
     """
     alpha_m, alpha_f, gamma, beta = scheme
     q, v, s, sdot, aux, acc, slope, s_slope = state
-    guesses = _guesses(acc, slope, h, shift)
-    x = guesses[stats.predictor if stats.predictor < len(guesses) else 0].copy()
+    zero = np.zeros_like(acc)
+    slope = zero if slope is None else slope
+    has_shift = shift is not None
+    which = stats.predictor if has_shift else 0
+    shift = shift if has_shift else zero
     # a₁ = a₀ + c x, q₁ = q₀ + c_q x, q̇₁ = q̇₀ + c_v x for the iterate x of q̈₁
     c = (1.0 - alpha_f) / (1.0 - alpha_m)
-    q0, v0, a0 = np.empty_like(q), np.empty_like(v), np.empty_like(acc)
-    kernels.predict(q, v, acc, aux, h, matrix.packed, q0, v0, a0)
+    x, q0, v0, a0 = (np.empty_like(acc) for _ in range(4))
+    kernels.begin_step(q, v, acc, aux, slope, shift, which, h, matrix.packed, x, q0, v0, a0)
     c_q, c_v = h * h * beta * c, h * gamma * c
-    s1 = None if s is None else s + h * sdot
-    if s_slope is not None:  # the trapezoidal rule with ṡ₁ extrapolated
-        s1 = s1 + 0.5 * h * h * s_slope
-    if s is not None:
-        s_known = s + 0.5 * h * sdot
+    drives = None if s is None else _DriveStep(s, sdot, s_slope, h)
+    x, used, q1, v1, acc1, out1, iteration = _iterate(
+        f, matrix, (x, q0, v0, c_q, c_v), drives, h, j, stats
+    )
+    if iteration > SLOW_ITERATIONS:
+        matrix.stale()
+    stats.iterations += iteration
+    stats.worst = max(stats.worst, iteration)
+    stats.steps += 1
+    # the logged outputs are the last evaluation's (its update is below the tolerance)
+    aux1, slope1 = np.empty_like(acc), np.empty_like(acc)
+    nearer = kernels.end_step(used, acc, a0, c, h, slope, shift, aux1, slope1)
+    if has_shift:  # the next step starts from the guess that was nearer this one's q̈₁
+        stats.predictor = nearer
+    if drives is None:
+        return (q1, v1, None, None, aux1, used, slope1, None), acc1, out1
+    s_used, sdot1 = drives.used, drives.sdot1
+    return (q1, v1, s_used, sdot1, aux1, used, slope1, (sdot1 - sdot) / h), acc1, out1
+
+
+class _DriveStep:
+    """The drives' states through one step's Newton iterations (trapezoidal rule)."""
+
+    def __init__(self, s, sdot, s_slope, h: float) -> None:
+        self.s1 = s + h * sdot  # s₁ predicted, with ṡ₁ extrapolated where known
+        if s_slope is not None:
+            self.s1 = self.s1 + 0.5 * h * h * s_slope
+        self.known = s + 0.5 * h * sdot
+        self.used = self.sdot1 = None
+
+
+def _iterate(f, matrix: _Matrix, start, drives, h: float, j: int, stats: StepStats):
+    """Newton's iterations of one step from ``start`` = (x, q₀, q̇₀, c_q, c_v).
+
+    Returns:
+        The next iterate, the accepted q̈₁, q₁, q̇₁, the last evaluation's q̈ and outputs, and
+        the number of evaluations.
+    """
+    x, q0, v0, c_q, c_v = start
     x_next = np.empty_like(x)
-    s_next = None if s is None else np.empty_like(s)
     previous = np.inf  # the last iteration's unbalanced force [N·m]
-    for iteration in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (counted below)
+    s1 = None if drives is None else drives.s1
+    for iteration in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (returned)
         q1, v1 = np.empty_like(q0), np.empty_like(v0)
         kernels.state(x, q0, v0, c_q, c_v, q1, v1)
         acc1, sdot1, out1 = f(q1, v1, s1, j)
@@ -216,8 +245,8 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
             inverse, mass, weight = matrix.at(q1, h)
         if matrix.outdated():  # a foot lifted off or landed on its sole: the springs changed
             inverse, mass, weight = matrix.rebuild(q1, h)
-        used, s_used = x, s1
-        if s is None:
+        used = x
+        if drives is None:
             unbalanced = kernels.correct(x, acc1, mass, inverse, x_next)
             done = unbalanced <= FORCE_TOLERANCE
             if not done and iteration > 1 and _settled(unbalanced, previous):
@@ -229,30 +258,19 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
                 done = True
             previous = unbalanced
         else:
-            target = s_known + 0.5 * h * sdot1
+            s_next = np.empty_like(s1)
             unbalanced, drive = kernels.correct_drives(
-                x, acc1, s1, target, mass, inverse, weight, x_next, s_next
+                x, acc1, s1, drives.known, sdot1, h, mass, inverse, weight, x_next, s_next
             )
             done = unbalanced <= FORCE_TOLERANCE and drive <= FORCE_TOLERANCE
-            s1, s_next = s_next, np.empty_like(s_next)
+            drives.used, drives.sdot1, s1 = s1, sdot1, s_next
         x, x_next = x_next, np.empty_like(x_next)
         if done:
             break
     else:
         stats.unconverged += 1
         stats.unbalanced = max(stats.unbalanced, float(unbalanced))
-    if iteration > SLOW_ITERATIONS:
-        matrix.stale()
-    stats.iterations += iteration
-    stats.worst = max(stats.worst, iteration)
-    stats.steps += 1
-    # the last evaluation's state (its update is below the tolerance), so the logged outputs
-    # are those of the logged state
-    if len(guesses) > 1:  # the next step starts from the guess that was nearer this one's q̈₁
-        stats.predictor = int(np.argmin([kernels.distance(used, g) for g in guesses]))
-    s_slope = None if s is None else (sdot1 - sdot) / h
-    aux1 = a0 + c * used
-    return (q1, v1, s_used, sdot1, aux1, used, (used - acc) / h, s_slope), acc1, out1
+    return x, used, q1, v1, acc1, out1, iteration
 
 
 def _plant_linear(plant, drives):

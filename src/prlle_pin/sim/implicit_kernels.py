@@ -38,6 +38,34 @@ def predict(q, v, acc, aux, h, scheme, q0, v0, a0):
 
 
 @nb.njit(cache=True)
+def begin_step(q, v, acc, aux, slope, shift, which, h, scheme, x, q0, v0, a0):
+    """A step's Newton start x and `predict`'s q₀, q̇₀, a₀.
+
+    x = q̈ + h · slope (q̈ extrapolated linearly; ``which`` 0) or q̈ + shift (the reference
+    acceleration's change over the step; ``which`` 1), into ``x``.
+    """
+    for i in range(x.shape[0]):
+        x[i] = acc[i] + (shift[i] if which == 1 else h * slope[i])
+    predict(q, v, acc, aux, h, scheme, q0, v0, a0)
+
+
+@nb.njit(cache=True)
+def end_step(used, acc, a0, c, h, slope, shift, aux1, slope1):
+    """The next step's a₁ = a₀ + c q̈₁ and slope (q̈₁ − q̈)/h; which guess came nearer q̈₁.
+
+    Returns:
+        0 if q̈ + h · slope was at least as near q̈₁ as q̈ + shift, else 1.
+    """
+    near, far = 0.0, 0.0
+    for i in range(used.shape[0]):
+        aux1[i] = a0[i] + c * used[i]
+        slope1[i] = (used[i] - acc[i]) / h
+        near = max(near, abs(used[i] - acc[i] - h * slope[i]))
+        far = max(far, abs(used[i] - acc[i] - shift[i]))
+    return 0 if near <= far else 1
+
+
+@nb.njit(cache=True)
 def state(x, q0, v0, c_q, c_v, q1, v1):
     """q₁ = q₀ + c_q x and q̇₁ = q̇₀ + c_v x, written into ``q1`` and ``v1``."""
     for i in range(x.shape[0]):
@@ -64,13 +92,17 @@ def correct(x, acc1, mass, inverse, x_next):
 
 
 @nb.njit(cache=True)
-def correct_drives(x, acc1, s1, s_target, mass, inverse, weight, x_next, s_next):
+def correct_drives(x, acc1, s1, s_known, sdot1, h, mass, inverse, weight, x_next, s_next):
     """`correct` with the drives' states solved alongside (trapezoidal rule).
 
-    Residuals (M (f(x) − x), s_target − s₁) with s_target = s + ½h(ṡ + ṡ₁); the correction
-    (δq̈, δs) = A⁻¹ of them. Returns (max |r_a| [N·m], max |weight · δs| [N·m]).
+    Residuals (M (f(x) − x), s_target − s₁) with s_target = s + ½h(ṡ + ṡ₁) = ``s_known`` +
+    ½h ṡ₁; the correction (δq̈, δs) = A⁻¹ of them. Returns (max |r_a| [N·m],
+    max |weight · δs| [N·m]).
     """
     n, ns = x.shape[0], s1.shape[0]
+    s_target = np.empty(ns)
+    for i in range(ns):
+        s_target[i] = s_known[i] + 0.5 * h * sdot1[i]
     gap = acc1 - x
     rhs = np.empty(n + ns)
     rhs[:n] = mass @ gap
@@ -209,3 +241,24 @@ def split_ideal(tau_ctc, child, foot_e, foot_c, feed, qe, ve, gains, ex, cx, out
         out[0, i], out[1, i], out[2, i] = exo, child[i] - foot_c[i] - exo, ref
         force[ex[i]] += exo
         force[cx[i]] += out[1, i]
+
+
+@nb.njit(cache=True)
+def newton_inverse(mass, damping, stiffness, dq, dv, h, drive_input, drive_q, drive_v, drive_state):
+    """The inverse of `implicit._newton_matrix`'s matrix.
+
+    No drive rows when ``drive_state`` is 0 × 0.
+    """
+    nv, ns = mass.shape[0], drive_state.shape[0]
+    full = np.empty((nv + ns, nv + ns))
+    for a in range(nv):
+        for b in range(nv):
+            full[a, b] = mass[a, b] + dv * damping[a, b] + dq * stiffness[a, b]
+        for b in range(ns):
+            full[a, nv + b] = -drive_input[a, b]
+    for a in range(ns):
+        for b in range(nv):
+            full[nv + a, b] = -0.5 * h * (dq * drive_q[a, b] + dv * drive_v[a, b])
+        for b in range(ns):
+            full[nv + a, nv + b] = (1.0 if a == b else 0.0) - 0.5 * h * drive_state[a, b]
+    return np.linalg.inv(full)

@@ -67,6 +67,65 @@ def rooted_model(model: pin.Model, frame: str = "pelvis") -> pin.Model:
     return pin.Model(cached)
 
 
+def _carried_motion(q, v, a, gravity, centre) -> tuple[np.ndarray, np.ndarray]:
+    """The motion of a frame at −``centre`` from a Z–Y–X spherical joint's origin, per row.
+
+    The joint (Pinocchio's ``JointModelSphericalZYX``, R = R_z(q₀) R_y(q₁) R_x(q₂)) turns about
+    its origin: its body rate is ω = S(q) q̇ and its spatial acceleration (0, ω̇) with
+    ω̇ = S q̈ + Ṡ q̇; carried to the frame, twist (c × ω, ω) and acceleration (c × ω̇, ω̇); −Rᵀg
+    is added to the latter's linear part. `tests/test_cuff_kernel.py` checks it against
+    Pinocchio's forward kinematics.
+
+    Args:
+        q: (rows, 3) the joint's angles [rad].
+        v: (rows, 3) rates [rad/s].
+        a: (rows, 3) accelerations [rad/s²].
+        gravity: (rows, 3) g in the world [m/s²].
+        centre: The joint's origin in the frame [m].
+
+    Returns:
+        The twist and the acceleration, each (rows, 6) (linear, angular).
+    """
+    sz, sy, sx = np.sin(q.T)
+    cz, cy, cx = np.cos(q.T)
+    dz, dy, dx = v.T
+    ddz, ddy, ddx = a.T
+    omega = np.stack([dx - dz * sy, dy * cx + dz * cy * sx, -dy * sx + dz * cy * cx], axis=1)
+    omega_dot = np.stack(
+        [
+            ddx - ddz * sy - dz * cy * dy,
+            ddy * cx - dy * sx * dx + ddz * cy * sx - dz * sy * dy * sx + dz * cy * cx * dx,
+            -ddy * sx - dy * cx * dx + ddz * cy * cx - dz * sy * dy * cx - dz * cy * sx * dx,
+        ],
+        axis=1,
+    )
+    # R = R_z R_y R_x; Rᵀ g row by row
+    rot = np.empty((len(q), 3, 3))
+    rot[:, 0] = np.stack([cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx], axis=1)
+    rot[:, 1] = np.stack([sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx], axis=1)
+    rot[:, 2] = np.stack([-sy, cy * sx, cy * cx], axis=1)
+    twist = np.concatenate([np.cross(centre, omega), omega], axis=1)
+    accel = np.concatenate([np.cross(centre, omega_dot), omega_dot], axis=1)
+    accel[:, :3] -= np.einsum("nji,nj->ni", rot, gravity)
+    return twist, accel
+
+
+def _carried_motion_pinocchio(q, v, a, gravity, centre) -> tuple[np.ndarray, np.ndarray]:
+    """`_carried_motion` by Pinocchio's forward kinematics, row by row (its check)."""
+    model = pin.Model()
+    jid = model.addJoint(0, pin.JointModelSphericalZYX(), pin.SE3(np.eye(3), centre), "r")
+    model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+    data = model.createData()
+    shift = pin.SE3(np.eye(3), -centre)  # the carried frame in the joint's
+    twist, accel = np.zeros((len(q), 6)), np.zeros((len(q), 6))
+    for j in range(len(q)):
+        pin.forwardKinematics(model, data, q[j], v[j], a[j])
+        twist[j] = shift.actInv(data.v[1]).vector
+        accel[j] = shift.actInv(data.a[1]).vector
+        accel[j, :3] -= data.oMi[1].rotation.T @ gravity[j]
+    return twist, accel
+
+
 class PelvisRoot:
     """The pelvis's prescribed root motion on RK4's half-step grid t = j·dt/2.
 
@@ -98,19 +157,7 @@ class PelvisRoot:
         key = tuple(np.round(centre, 12))
         cache = self.__dict__.setdefault("_bases", {})
         if key not in cache:
-            model = pin.Model()
-            jid = model.addJoint(0, pin.JointModelSphericalZYX(), pin.SE3(np.eye(3), centre), "r")
-            model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
-            data = model.createData()
-            shift = pin.SE3(np.eye(3), -centre)  # the carried frame in the root's
-            rows = len(self.q)
-            twist, accel = np.zeros((rows, 6)), np.zeros((rows, 6))
-            for j in range(rows):
-                pin.forwardKinematics(model, data, self.q[j], self.v[j], self.a[j])
-                twist[j] = shift.actInv(data.v[1]).vector
-                accel[j] = shift.actInv(data.a[1]).vector
-                accel[j, :3] -= data.oMi[1].rotation.T @ self.gravity[j]
-            cache[key] = (twist, accel)
+            cache[key] = _carried_motion(self.q, self.v, self.a, self.gravity, centre)
         return cache[key]
 
     def rows(self) -> PelvisRoot:
