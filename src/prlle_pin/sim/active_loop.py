@@ -243,8 +243,7 @@ class ActiveLoop:
         """RK4's right-hand side: q̈ [rad/s²], the drives' ṡ and the torques at half-step j."""
         run = self.run
         if self._compiled is not None:  # a coupled plant: one compiled call (`loop_kernel`)
-            out, force, sdot = self._compiled(q, v, s, j)
-            return run.target.acceleration(q, v, force), sdot, (out[0], out[1], out[2])
+            return self._compiled(q, v, s, j)
         tau_ctc, child, foot_e, foot_c, extern = self.terms(q, v, j)
         if self._ideal_gains is not None:  # coupled, ideal drives: one compiled split
             return self._f_ideal(q, v, j, tau_ctc, child, foot_e, foot_c, extern)

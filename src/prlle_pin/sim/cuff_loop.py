@@ -60,11 +60,22 @@ class CuffLoop:
             q, v, self._joints, self._frames, self._springs, self._soles,
             self._tau, self._out_state, self._pressing,
         )  # fmt: skip
+        self.absorb(code)
+        return self._tau
+
+    def kernel_arguments(self) -> tuple:
+        """`cuff_step`'s frames, springs, soles and outputs, for a caller that runs it itself.
+
+        `loop_kernel.loop_terms` does, then hands its result to `absorb`.
+        """
+        return self._frames, self._springs, self._soles, self._out_state, self._pressing
+
+    def absorb(self, code: int) -> None:
+        """Take in an evaluation `cuff_step` made into this loop's outputs (its contact bits)."""
         if code != self._code and self.unilateral:
             self._code = code
             self.pressing = tuple(bool(p) for p in self._pressing)
         self._ready = True
-        return self._tau
 
     def tables(self) -> tuple:
         """The kernel's joint and frame tables (`cuff_kernel.KinematicTables`)."""

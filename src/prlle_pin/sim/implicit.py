@@ -42,6 +42,9 @@ REFRESH_STEPS = 6
 SLOW_ITERATIONS = 2
 #: Sub-steps of the first step (from rest, before the cuffs carry anything).
 STARTUP_SUBSTEPS = 10
+#: A step whose iteration shrinks the unbalanced force by less than this factor rebuilds the
+#: matrix before its next iteration.
+SLOW_CONTRACTION = 0.3
 #: At most this many Newton iterations per step.
 MAX_ITERATIONS = 12
 
@@ -249,14 +252,6 @@ def _iterate(f, matrix: _Matrix, start, drives, h: float, j: int, stats: StepSta
         if drives is None:
             unbalanced = kernels.correct(x, acc1, mass, inverse, x_next)
             done = unbalanced <= FORCE_TOLERANCE
-            if not done and iteration > 1 and _settled(unbalanced, previous):
-                # the correction just computed leaves less than the tolerance (Hairer &
-                # Wanner's stop): take it without evaluating f there
-                used = x_next
-                q1, v1 = np.empty_like(q0), np.empty_like(v0)
-                kernels.state(used, q0, v0, c_q, c_v, q1, v1)
-                done = True
-            previous = unbalanced
         else:
             s_next = np.empty_like(s1)
             unbalanced, drive = kernels.correct_drives(
@@ -264,6 +259,18 @@ def _iterate(f, matrix: _Matrix, start, drives, h: float, j: int, stats: StepSta
             )
             done = unbalanced <= FORCE_TOLERANCE and drive <= FORCE_TOLERANCE
             drives.used, drives.sdot1, s1 = s1, sdot1, s_next
+        if not done and unbalanced > SLOW_CONTRACTION * previous:
+            # the matrix has drifted from f's Jacobian (kept over steps that converged fast):
+            # rebuilt here for the next iterations
+            inverse, mass, weight = matrix.rebuild(q1, h)
+        elif not done and drives is None and iteration > 1 and _settled(unbalanced, previous):
+            # the correction just computed leaves less than the tolerance (Hairer & Wanner's
+            # stop): taken without evaluating f there
+            used = x_next
+            q1, v1 = np.empty_like(q0), np.empty_like(v0)
+            kernels.state(used, q0, v0, c_q, c_v, q1, v1)
+            done = True
+        previous = unbalanced
         x, x_next = x_next, np.empty_like(x_next)
         if done:
             break

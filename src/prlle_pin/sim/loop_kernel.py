@@ -17,7 +17,9 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+import pinocchio as pin
 
+from .cuff_kernel import cuff_step
 from .implicit_kernels import pid_derivative
 from .tree_kernel import KinematicTables, inertia_table, point_forces, rnea_moving_base
 
@@ -72,9 +74,9 @@ def _split(terms, feed, qe, ve, s, split, drive, ex, cx, out, force, sdot):
 
 
 @nb.njit(cache=True)
-def loop_terms(q, v, s, j, index, desired, gains, split, drive, model, plant, bases, feet, out,
-               force, sdot):  # fmt: skip
-    """τ_exo, τ_child, τ_ref, the plant's generalised force but the cuffs' and ṡ at half-step j.
+def loop_terms(q, v, s, j, index, desired, gains, split, drive, model, plant, bases, feet, cuffs,
+               out, force, sdot):  # fmt: skip
+    """τ_exo, τ_child, τ_ref, the plant's generalised force and ṡ at half-step j.
 
     Args:
         q: The plant's joint angles [rad].
@@ -93,9 +95,15 @@ def loop_terms(q, v, s, j, index, desired, gains, split, drive, model, plant, ba
             model and the plant; one row for a still base (then the plant has no Δh).
         feet: (internal bodies, points, forces, plant bodies, points, forces) of the ground
             (`walking_loads.FootLoad.packed`); no bodies: no ground.
+        cuffs: `cuff_kernel.cuff_step`'s frames, springs, soles and outputs (the plant's
+            `cuff_loop.CuffLoop`); no frames: a rigid plant, whose brace forces its own
+            dynamics solve.
         out: (3, n) written: τ_exo, τ_child, τ_ref [N·m].
-        force: (nv,) written: the plant's generalised force but the cuffs' [N·m].
+        force: (nv,) written: the plant's generalised force, the cuffs' Σ Jᵀw included [N·m].
         sdot: (3m,) written: the torque loops' state rates.
+
+    Returns:
+        `cuff_step`'s contact bits (−1 without cuffs).
     """
     ex, cx = index[0], index[1]
     n, nv = ex.shape[0], q.shape[0]
@@ -124,6 +132,15 @@ def loop_terms(q, v, s, j, index, desired, gains, split, drive, model, plant, ba
         for i in range(nv):
             force[i] -= rooted[i] - fixed[i]
     _split(terms, feed, qe, ve, s, split, drive, ex, cx, out, force, sdot)
+    frames, springs, soles, state, pressing = cuffs
+    if frames[0].shape[0] == 0:
+        return -1
+    plant_joints = (plant[0], plant[1], plant[2], plant[3])
+    tau = np.empty(nv)
+    code = cuff_step(q, v, plant_joints, frames, springs, soles, tau, state, pressing)
+    for i in range(nv):
+        force[i] += tau[i]
+    return code
 
 
 class CompiledTerms:
@@ -167,17 +184,37 @@ class CompiledTerms:
             self.feet = self.feet + self.feet
         self.shape = (3, len(run.ex)), run.target.model.nv
         self._no_state = np.zeros(0)
+        self.target = run.target
+        self.loop = getattr(run.target, "_loop", None)  # compliant cuffs: in the same call
+        if self.loop is None:
+            none = np.zeros((4, 0, 6))  # the shapes `cuff_step` is compiled for, empty
+            frames = (np.zeros(0, dtype=np.int64), np.zeros((0, 3, 3)), np.zeros((0, 3)))
+            self.cuffs = (
+                frames,
+                np.zeros((2, 0, 6)),
+                np.zeros((0, 4)),
+                none,
+                np.zeros(0, np.int64),
+            )
+        else:
+            self.cuffs = self.loop.kernel_arguments()
 
     def __call__(self, q: np.ndarray, v: np.ndarray, s, j: int) -> tuple:
-        """The torques (τ_exo, τ_child, τ_ref) (3, n), the plant's force but the cuffs' [N·m].
+        """`ActiveLoop.f`: q̈ [rad/s²], the torque loops' ṡ and the torques [N·m].
 
-        And the torque loops' ṡ (None with ideal drives); fresh arrays each call.
+        ṡ is None with ideal drives; the torques are (τ_exo, τ_child, τ_ref); fresh arrays
+        each call.
         """
         out, force = np.empty(self.shape[0]), np.empty(self.shape[1])
         sdot = np.empty(self.states)
-        loop_terms(
+        code = loop_terms(
             q, v, self._no_state if s is None else s, j, self.index, self.desired, self.gains,
-            self.split, self.drive, self.model, self.plant, self.bases, self.feet, out, force,
-            sdot,
+            self.split, self.drive, self.model, self.plant, self.bases, self.feet, self.cuffs,
+            out, force, sdot,
         )  # fmt: skip
-        return out, force, (sdot if self.states else None)
+        if self.loop is None:
+            acc = self.target.acceleration(q, v, force)
+        else:
+            self.loop.absorb(code)
+            acc = pin.aba(self.target.model, self.target.data, q, v, force)
+        return acc, (sdot if self.states else None), (out[0], out[1], out[2])

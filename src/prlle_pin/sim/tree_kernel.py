@@ -222,17 +222,6 @@ def inertia_table(model: pin.Model) -> np.ndarray:
     return table
 
 
-@nb.njit(cache=True, inline="always")
-def _motion_cross(v, w, m, mw, out, out_w):
-    """(v, w) × (m, mw) of two motions (linear, angular): (w × m + v × mw, w × mw)."""
-    tmp = np.empty(3)
-    _cross(w, m, out)
-    _cross(v, mw, tmp)
-    for k in range(3):
-        out[k] += tmp[k]
-    _cross(w, mw, out_w)
-
-
 @nb.njit(cache=True)
 def rnea_moving_base(q, v, a, base_v, base_a, joints, inertias, armature, out):
     """The joint torques [N·m] for q̈ = ``a`` of a revolute tree whose base moves.
@@ -258,51 +247,63 @@ def rnea_moving_base(q, v, a, base_v, base_a, joints, inertias, armature, out):
     vel, acc, frc = np.empty((nj, 6)), np.empty((nj, 6)), np.empty((nj, 6))
     local, turn = np.empty((nj, 3, 3)), np.empty((3, 3))
     vel[0], acc[0] = base_v, base_a
-    tmp, tmp2, lin, ang = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    work = np.empty((6, 3))
+    tmp, tmp2, lin, ang, sq, mom = work[0], work[1], work[2], work[3], work[4], work[5]
     for i in range(1, nj):
         p = parents[i]
         _axis_rotation(axes[i], q[i - 1], turn)
         _mm(rotations[i], turn, local[i])
-        t = translations[i]
-        for src, dst in ((vel, vel), (acc, acc)):  # ⁱX_p m: (Rᵀ(m − t × m_w), Rᵀ m_w)
-            _cross(t, src[p, 3:], tmp)
-            _sub(src[p, :3], tmp, tmp2)
-            _mtv(local[i], tmp2, dst[i, :3])
-            _mtv(local[i], src[p, 3:], dst[i, 3:])
+        r, t = local[i], translations[i]
+        # ⁱX_p m = (Rᵀ(m − t × m_w), Rᵀ m_w), for the twist and the acceleration
+        _cross(t, vel[p, 3:], tmp)
+        _sub(vel[p, :3], tmp, tmp2)
+        _mtv(r, tmp2, vel[i, :3])
+        _mtv(r, vel[p, 3:], vel[i, 3:])
+        _cross(t, acc[p, 3:], tmp)
+        _sub(acc[p, :3], tmp, tmp2)
+        _mtv(r, tmp2, acc[i, :3])
+        _mtv(r, acc[p, 3:], acc[i, 3:])
         for k in range(3):
-            vel[i, 3 + k] += axes[i, k] * v[i - 1]
-        # a_i += S q̈ + v_i × S q̇ (S q̇ angular only: (v × Sq̇ ang, ω × Sq̇ ang))
-        for k in range(3):
-            tmp[k] = axes[i, k] * v[i - 1]
-        _cross(vel[i, :3], tmp, lin)
-        _cross(vel[i, 3:], tmp, ang)
+            sq[k] = axes[i, k] * v[i - 1]
+            vel[i, 3 + k] += sq[k]
+        # a_i += S q̈ + v_i × S q̇ (S q̇ angular only: (v × Sq̇, ω × Sq̇))
+        _cross(vel[i, :3], sq, lin)
+        _cross(vel[i, 3:], sq, ang)
         for k in range(3):
             acc[i, k] += lin[k]
             acc[i, 3 + k] += ang[k] + axes[i, k] * a[i - 1]
-        # f_i = I a_i + v_i ×* I v_i, with I v = (m (v − c × ω), I_c ω + c × f)
-        mass, lever = inertias[i, 0], inertias[i, 1:4]
-        rot_i = inertias[i, 4:13].reshape((3, 3))
-        for src, dst in ((acc[i], frc[i]), (vel[i], tmp2)):
-            _cross(lever, src[3:], tmp)
-            for k in range(3):
-                lin[k] = mass * (src[k] - tmp[k])
-            _mv(rot_i, src[3:], ang)
-            _cross(lever, lin, tmp)
-            for k in range(3):
-                dst[k] = lin[k]
-                if dst.shape[0] == 6:
-                    dst[3 + k] = ang[k] + tmp[k]
-            if dst.shape[0] == 3:  # the momentum's moment, kept in ``ang``
-                for k in range(3):
-                    ang[k] += tmp[k]
-        # v ×* h = (ω × h_f, ω × h_n + v × h_f) with h = I v = (tmp2, ang)
-        _cross(vel[i, 3:], tmp2, lin)
+        # I m = (m (m_v − c × m_ω), I_c m_ω + c × f): f_i = I a_i + v_i ×* (I v_i)
+        mass, lever, inertia = inertias[i, 0], inertias[i, 1:4], inertias[i, 4:13]
+        _cross(lever, acc[i, 3:], tmp)
         for k in range(3):
-            frc[i, k] += lin[k]
-        _cross(vel[i, 3:], ang, lin)
-        _cross(vel[i, :3], tmp2, tmp)
+            lin[k] = mass * (acc[i, k] - tmp[k])
+        _cross(lever, lin, tmp)
         for k in range(3):
-            frc[i, 3 + k] += lin[k] + tmp[k]
+            frc[i, k] = lin[k]
+            frc[i, 3 + k] = (
+                inertia[3 * k] * acc[i, 3]
+                + inertia[3 * k + 1] * acc[i, 4]
+                + inertia[3 * k + 2] * acc[i, 5]
+                + tmp[k]
+            )
+        _cross(lever, vel[i, 3:], tmp)
+        for k in range(3):
+            lin[k] = mass * (vel[i, k] - tmp[k])  # the momentum's force part h_f
+        _cross(lever, lin, tmp)
+        for k in range(3):
+            mom[k] = (
+                inertia[3 * k] * vel[i, 3]
+                + inertia[3 * k + 1] * vel[i, 4]
+                + inertia[3 * k + 2] * vel[i, 5]
+                + tmp[k]
+            )  # its moment h_n
+        # v ×* h = (ω × h_f, ω × h_n + v × h_f)
+        _cross(vel[i, 3:], lin, ang)
+        _cross(vel[i, 3:], mom, tmp)
+        _cross(vel[i, :3], lin, tmp2)
+        for k in range(3):
+            frc[i, k] += ang[k]
+            frc[i, 3 + k] += tmp[k] + tmp2[k]
     for i in range(nj - 1, 0, -1):
         out[i - 1] = (
             axes[i, 0] * frc[i, 3] + axes[i, 1] * frc[i, 4] + axes[i, 2] * frc[i, 5]
