@@ -1,4 +1,4 @@
-"""The six cuffs' wrenches of one evaluation, into the plant's external forces.
+"""The six cuffs' wrenches of one evaluation, as the plant's generalised force.
 
 The same model as `sim.cuffs.cuff_wrenches` (its docstring has the formulas), evaluated for
 the implicit step's inner loop, a few thousand times a run, by one compiled call
