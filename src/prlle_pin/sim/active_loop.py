@@ -430,50 +430,6 @@ class _RawRows:
         self.out = None
         self.cuffs = np.zeros((n + 1, *plant.cuff_snapshot().shape))
 
-    def _use_ideal_split(self) -> None:
-        """Route `f` through `loop_kernel` or `_f_ideal` where they apply (a coupled plant).
-
-        The compiled terms take ideal drives or torque PIDs, on a walking gait with the pelvis
-        turning and the ground on or on a gait without walking loads; `_f_ideal` the rest with
-        ideal drives; saturating drives stay on `split`.
-        """
-        drives, run = self.drives, self.run
-        self._ideal_gains = self._compiled = None
-        if run.coupled is None or drives.limits is not None:
-            return
-        n = len(run.ex)
-        assist = np.full(n, float(self.assist))
-        motor = np.asarray(drives.motor, dtype=float)
-        gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
-        walking = run._walking
-        if walking:
-            fits = run.root is not None and bool(walking[0].force)
-        else:
-            fits = run.root is None
-        if COMPILED_WALKING and fits:
-            self._compiled = CompiledTerms(self, gains)
-        elif drives.bank is None:
-            self._ideal_gains = gains
-            self._no_feed = np.zeros(n)
-
-    def _f_ideal(self, q, v, j, tau_ctc, child, foot_e, foot_c, extern):
-        """`f` on the coupled plant with ideal drives (`implicit_kernels.split_ideal`)."""
-        run = self.run
-        ex, cx = run.ex, run.cx
-        qe, ve = q[ex], v[ex]
-        feed = self._no_feed
-        if self.feed is not None:
-            qd, vd, ad = run.desired
-            feed = self.feed * self.device_ctc.command(qe, ve, qd[j], vd[j], ad[j])
-        correction = run.correction(q, v, j)
-        force = extern - correction if correction is not None else extern.copy()
-        out = np.empty((3, len(ex)))
-        split_ideal(
-            tau_ctc, child, foot_e, foot_c, feed, qe, ve, self._ideal_gains, ex, cx, out, force
-        )
-        a = run.target.acceleration(q, v, force)
-        return a, None, (out[0], out[1], out[2])
-
     def record(self, k, q, v, _s, a, out):
         """Keep step k."""
         self.q[k], self.v[k], self.a[k] = q, v, a
