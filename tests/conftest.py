@@ -15,6 +15,14 @@ REPO = Path(__file__).resolve().parents[1]
 ALL_SETS = ("paper", "plle-sim", "girl8", "boy10", "boy12")
 
 
+# A shell without job control starts background jobs with SIGINT ignored, and Python then never
+# raises KeyboardInterrupt (nor do the `prlle` processes the tests start, which inherit it): the
+# Ctrl-C tests would see a run finish instead of stop. Take Ctrl-C back as an interactive shell
+# gives it.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def reference_dir() -> Path | None:
     """The authors' reference numbers beside the checkout, if present."""
     candidates = [os.environ.get("PRLLE_REFERENCE"), REPO.parent / "shared" / "reference"]
