@@ -67,7 +67,7 @@ def test_the_kernel_log3_and_jlog3_are_pinocchios(angle):
 
 def _numpy_pid(bank, state, tau_ref):
     """The torque loops' rate in numpy (the formulas the kernel replaced)."""
-    g = bank._gains
+    g = bank.gains
     kp, ki, kd, cutoff, limit, tc = g
     n = bank.n
     tau, integral, filt = state[:n], state[n : 2 * n], state[2 * n :]
@@ -98,7 +98,7 @@ def test_the_pid_kernel_gives_the_numpy_loops(shared):
         state = scale * rng.standard_normal(12)
         ref = scale * rng.standard_normal(4)
         np.testing.assert_allclose(bank.derivative(state, ref), _numpy_pid(bank, state, ref))
-        limit = bank._gains[4]
+        limit = bank.gains[4]
         np.testing.assert_allclose(bank.torque(state), np.clip(state[:4], -limit, limit))
 
 

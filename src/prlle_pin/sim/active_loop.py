@@ -279,7 +279,7 @@ class ActiveLoop:
         assist = np.full(n, float(self.assist))
         motor = np.asarray(drives.motor, dtype=float)
         gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
-        walking = run._walking
+        walking = run.walking_parts()
         if walking:
             fits = run.root is not None and bool(walking[0].force)
         else:

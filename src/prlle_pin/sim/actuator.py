@@ -165,8 +165,9 @@ class ActuatorBank:
         self._kp, self._ki = values(self.pids, "kp"), values(self.pids, "ki")
         self._kd, self._cutoff = values(self.pids, "kd"), values(self.pids, "derivative_cutoff")
         self._has_kd = bool(np.any(self._kd))
-        # the same per actuator as arrays, for the compiled loops (`implicit_kernels`)
-        self._gains = np.array(
+        #: (6, n) kp, ki, kd, derivative cutoff, torque limit, time constant per actuator, for
+        #: the compiled loops (`implicit_kernels.pid_derivative`)
+        self.gains = np.array(
             [
                 np.broadcast_to(np.asarray(x, dtype=float), (n,))
                 for x in (self._kp, self._ki, self._kd, self._cutoff, self._limit)
@@ -182,7 +183,7 @@ class ActuatorBank:
     def torque(self, state: np.ndarray) -> np.ndarray:
         """Delivered joint torques τ_exo [N·m] (saturated at the torque limit)."""
         out = np.empty(self.n)
-        kernels.pid_torque(state, self._gains[4], out)
+        kernels.pid_torque(state, self.gains[4], out)
         return out
 
     def derivative(self, state: np.ndarray, tau_ref: np.ndarray) -> np.ndarray:
@@ -195,7 +196,7 @@ class ActuatorBank:
         (`implicit_kernels.pid_derivative`).
         """
         out = np.empty(3 * self.n)
-        kernels.pid_derivative(state, np.asarray(tau_ref, dtype=float), self._gains, out)
+        kernels.pid_derivative(state, np.asarray(tau_ref, dtype=float), self.gains, out)
         return out
 
     def fastest_rate(self) -> float:

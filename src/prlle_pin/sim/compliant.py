@@ -190,6 +190,11 @@ class CompliantCoupledPlant:
             return nan, nan.copy()
         return self._loop.deflection().reshape(shape), self._loop.power().reshape(shape)
 
+    @property
+    def cuff_loop(self) -> CuffLoop:
+        """The cuffs' evaluator (`cuff_loop.CuffLoop`), for a caller that runs its kernel."""
+        return self._loop
+
     def cuff_snapshot(self) -> np.ndarray:
         """The last evaluation's cuff state (4, 6, 6): y, ẏ, the child's wrench, damping.
 

@@ -167,11 +167,11 @@ class CompiledTerms:
         if bank is None:
             self.drive = (motors[:0], np.zeros((6, 0)))
         else:
-            self.drive = (motors, np.ascontiguousarray(bank._gains))
+            self.drive = (motors, np.ascontiguousarray(bank.gains))
         self.states = 0 if bank is None else bank.state_size
-        if run._walking:
-            grid, plant_feet, ctc_feet = run._walking
-            internal_root, plant_root = run._rooted
+        if run.walking_parts():
+            grid, plant_feet, ctc_feet = run.walking_parts()
+            internal_root, plant_root = run.rooted_parts()
             self.bases = np.array([*internal_root.base_motion(), *plant_root.base_motion()])
             self.feet = (*ctc_feet.packed(grid), *plant_feet.packed(grid))
         else:  # a still base under gravity; no ground
@@ -185,7 +185,7 @@ class CompiledTerms:
         self.shape = (3, len(run.ex)), run.target.model.nv
         self._no_state = np.zeros(0)
         self.target = run.target
-        self.loop = getattr(run.target, "_loop", None)  # compliant cuffs: in the same call
+        self.loop = getattr(run.target, "cuff_loop", None)  # compliant cuffs: in the same call
         if self.loop is None:
             none = np.zeros((4, 0, 6))  # the shapes `cuff_step` is compiled for, empty
             frames = (np.zeros(0, dtype=np.int64), np.zeros((0, 3, 3)), np.zeros((0, 3)))

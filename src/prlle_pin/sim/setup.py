@@ -118,6 +118,14 @@ class RunSetup:
         """The loads on the half-step grid (`walking_loads.LoadGrid`), or None."""
         return self._walking[0] if self._walking else None
 
+    def walking_parts(self) -> tuple:
+        """(`LoadGrid`, the plant's `FootLoad`, the internal model's) of a walking run; else ()."""
+        return self._walking
+
+    def rooted_parts(self) -> tuple:
+        """The internal model's and the plant's `RootedDynamics`, the pelvis turning; else ()."""
+        return self._rooted
+
     def set_gravity(self, j: int) -> None:
         """Write half-step j's effective gravity [m/s²] into the run's own models.
 
