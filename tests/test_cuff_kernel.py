@@ -188,9 +188,9 @@ def test_the_compiled_walking_terms_give_the_python_run(monkeypatch):
     # the paper's gait with the torque PIDs and a misaligned knee: no walking loads
     paper = {"duration": 2.0, "braces": "compliant", "actuator": "pid", "misalignment": "knee=0.02"}
     for kwargs in (walking, paper):
-        monkeypatch.setattr(active_loop, "COMPILED_WALKING", True)
+        monkeypatch.setattr(active_loop, "COMPILED_TERMS", True)
         fast = simulate_active(params, 0.3, **kwargs)
-        monkeypatch.setattr(active_loop, "COMPILED_WALKING", False)
+        monkeypatch.setattr(active_loop, "COMPILED_TERMS", False)
         slow = simulate_active(params, 0.3, **kwargs)
         assert fast.series.keys() == slow.series.keys()
         for key, column in slow.series.items():
@@ -217,16 +217,32 @@ def test_the_newton_inverse_is_the_block_matrix_inverse():
     np.testing.assert_allclose(got, np.linalg.inv(top), atol=1e-10)
 
 
+def _carried_motion_by_pinocchio(q, v, a, gravity, centre) -> tuple[np.ndarray, np.ndarray]:
+    """`pelvis_root._carried_motion` by Pinocchio's forward kinematics, row by row (its check)."""
+    model = pin.Model()
+    jid = model.addJoint(0, pin.JointModelSphericalZYX(), pin.SE3(np.eye(3), centre), "r")
+    model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+    data = model.createData()
+    shift = pin.SE3(np.eye(3), -centre)  # the carried frame in the joint's
+    twist, accel = np.zeros((len(q), 6)), np.zeros((len(q), 6))
+    for j in range(len(q)):
+        pin.forwardKinematics(model, data, q[j], v[j], a[j])
+        twist[j] = shift.actInv(data.v[1]).vector
+        accel[j] = shift.actInv(data.a[1]).vector
+        accel[j, :3] -= data.oMi[1].rotation.T @ gravity[j]
+    return twist, accel
+
+
 def test_the_carried_root_motion_is_pinocchios():
     """The pelvis root's Z–Y–X rates carried to the legs' base: closed form against Pinocchio."""
-    from prlle_pin.sim.pelvis_root import _carried_motion, _carried_motion_pinocchio
+    from prlle_pin.sim.pelvis_root import _carried_motion
 
     rng = np.random.default_rng(0)
     q, v, a, g = (rng.standard_normal((50, 3)) for _ in range(4))
     centre = np.array([0.01, -0.02, 0.78])
     for ours, theirs in zip(
         _carried_motion(q, v, a, g, centre),
-        _carried_motion_pinocchio(q, v, a, g, centre),
+        _carried_motion_by_pinocchio(q, v, a, g, centre),
         strict=True,
     ):
         np.testing.assert_allclose(ours, theirs, atol=1e-13)

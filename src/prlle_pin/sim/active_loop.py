@@ -26,7 +26,6 @@ from .drives import (
 )
 from .fastpath import MOTIONS
 from .implicit import generalized_alpha
-from .implicit_kernels import split_ideal
 from .integrate import rk4, rk4_closed_loop
 from .linearize import LoopLinearization
 from .loop_kernel import CompiledTerms
@@ -34,7 +33,7 @@ from .plant import LumpedPlant
 from .setup import RunSetup
 
 #: Whether coupled runs take `loop_kernel` where it applies (tests compare both ways).
-COMPILED_WALKING = True
+COMPILED_TERMS = True
 
 #: The actuator models of the active scenario.
 ACTUATORS = ("ideal", "pid", "saturating")
@@ -162,8 +161,7 @@ class ActiveLoop:
         self.one_chain = run.coupled is None and np.array_equal(run.cx, run.ex)
         self.one_call = self.one_chain and self.child_ctc is self.device_ctc
         self._tau_full = np.zeros(run.target.model.nv)
-        self._ideal_gains = None  # `_f_ideal`'s, set when it applies (`_use_ideal_split`)
-        self._compiled = None  # `loop_kernel.CompiledTerms`, where it applies
+        self._compiled = None  # `loop_kernel.CompiledTerms`, where it applies (`_use_compiled`)
 
     @property
     def _transverse(self) -> np.ndarray:
@@ -245,8 +243,6 @@ class ActiveLoop:
         if self._compiled is not None:  # a coupled plant: one compiled call (`loop_kernel`)
             return self._compiled(q, v, s, j)
         tau_ctc, child, foot_e, foot_c, extern = self.terms(q, v, j)
-        if self._ideal_gains is not None:  # coupled, ideal drives: one compiled split
-            return self._f_ideal(q, v, j, tau_ctc, child, foot_e, foot_c, extern)
         ex, cx = run.ex, run.cx
         tau_exo, tau_child, tau_ref, sdot = self.split(
             tau_ctc, child, foot_e, foot_c, q[ex], v[ex], s, j
@@ -264,49 +260,26 @@ class ActiveLoop:
         a = run.target.acceleration(q, v, force)
         return a, sdot, (tau_exo, tau_child, tau_ref)
 
-    def _use_ideal_split(self) -> None:
-        """Route `f` through `loop_kernel` or `_f_ideal` where they apply (a coupled plant).
+    def _use_compiled(self) -> None:
+        """Route `f` through `loop_kernel` where it applies, else `terms` and `split`.
 
-        The compiled terms take ideal drives or torque PIDs, on a walking gait with the pelvis
-        turning and the ground on or on a gait without walking loads; `_f_ideal` the rest with
-        ideal drives; saturating drives stay on `split`.
+        It takes a coupled plant with ideal drives or torque PIDs (saturating drives stay on
+        `split`), on a walking gait with the pelvis turning and the ground on, or on a gait
+        without walking loads.
         """
         drives, run = self.drives, self.run
-        self._ideal_gains = self._compiled = None
-        if run.coupled is None or drives.limits is not None:
-            return
-        n = len(run.ex)
-        assist = np.full(n, float(self.assist))
-        motor = np.asarray(drives.motor, dtype=float)
-        gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
+        self._compiled = None
         walking = run.walking_parts()
         if walking:
             fits = run.root is not None and bool(walking[0].force)
         else:
             fits = run.root is None
-        if COMPILED_WALKING and fits:
-            self._compiled = CompiledTerms(self, gains)
-        elif drives.bank is None:
-            self._ideal_gains = gains
-            self._no_feed = np.zeros(n)
-
-    def _f_ideal(self, q, v, j, tau_ctc, child, foot_e, foot_c, extern):
-        """`f` on the coupled plant with ideal drives (`implicit_kernels.split_ideal`)."""
-        run = self.run
-        ex, cx = run.ex, run.cx
-        qe, ve = q[ex], v[ex]
-        feed = self._no_feed
-        if self.feed is not None:
-            qd, vd, ad = run.desired
-            feed = self.feed * self.device_ctc.command(qe, ve, qd[j], vd[j], ad[j])
-        correction = run.correction(q, v, j)
-        force = extern - correction if correction is not None else extern.copy()
-        out = np.empty((3, len(ex)))
-        split_ideal(
-            tau_ctc, child, foot_e, foot_c, feed, qe, ve, self._ideal_gains, ex, cx, out, force
-        )
-        a = run.target.acceleration(q, v, force)
-        return a, None, (out[0], out[1], out[2])
+        if not (COMPILED_TERMS and fits) or run.coupled is None or drives.limits is not None:
+            return
+        assist = np.full(len(run.ex), float(self.assist))
+        motor = np.asarray(drives.motor, dtype=float)
+        gains = np.array([assist, self.spring, self.damper, motor], dtype=float)
+        self._compiled = CompiledTerms(self, gains)
 
     def record(self, k, q, v, _s, a, out):
         """Log step k."""
@@ -338,7 +311,7 @@ class ActiveLoop:
         if closed:
             self._closed_loop(bar)
             return
-        self._use_ideal_split()
+        self._use_compiled()
         q0 = np.zeros(run.target.model.nv)
         bank = self.drives.bank
         s0 = None if bank is None else np.zeros(bank.state_size)

@@ -152,28 +152,14 @@ class ActuatorBank:
             raise ParameterError("actuators", len(actuators), f"{n} actuator models and PIDs")
         self.actuators, self.pids = tuple(actuators), tuple(pids)
         self.actuator, self.pid = actuators[0], pids[0]
-        # one shared model keeps scalars (today's arithmetic); several give per-joint arrays
-        shared = len(set(self.actuators)) == 1 and len(set(self.pids)) == 1
-
-        def values(items, name):
-            return (
-                getattr(items[0], name) if shared else np.array([getattr(x, name) for x in items])
-            )
-
-        self._time_constant = values(self.actuators, "time_constant")
-        self._limit = values(self.actuators, "torque_limit")
-        self._kp, self._ki = values(self.pids, "kp"), values(self.pids, "ki")
-        self._kd, self._cutoff = values(self.pids, "kd"), values(self.pids, "derivative_cutoff")
-        self._has_kd = bool(np.any(self._kd))
-        #: (6, n) kp, ki, kd, derivative cutoff, torque limit, time constant per actuator, for
-        #: the compiled loops (`implicit_kernels.pid_derivative`)
+        #: (6, n) kp, ki [1/s], kd [s], derivative cutoff [rad/s], torque limit [N·m] and time
+        #: constant [s] per actuator, for the compiled loops (`implicit_kernels.pid_derivative`)
         self.gains = np.array(
-            [
-                np.broadcast_to(np.asarray(x, dtype=float), (n,))
-                for x in (self._kp, self._ki, self._kd, self._cutoff, self._limit)
-            ]
-            + [np.broadcast_to(np.asarray(self._time_constant, dtype=float), (n,))]
-        )
+            [[p.kp for p in pids], [p.ki for p in pids], [p.kd for p in pids]]
+            + [[p.derivative_cutoff for p in pids], [a.torque_limit for a in actuators]]
+            + [[a.time_constant for a in actuators]],
+            dtype=float,
+        ).reshape(6, n)
 
     @property
     def state_size(self) -> int:

@@ -180,7 +180,7 @@ class CompliantCoupledPlant:
         """
         if not self._loop.ready():
             return np.full((len(SIDES), len(BRACE_NAMES), 6), np.nan)
-        return self._loop.child_wrenches().reshape(len(SIDES), len(BRACE_NAMES), 6)
+        return self.cuff_log(self._loop.state()[None])[0][0].copy()
 
     def brace_state(self) -> tuple[np.ndarray, np.ndarray]:
         """The last call's cuff deflection |p| [m] and dissipated power [W], each (2, 3)."""
@@ -188,7 +188,8 @@ class CompliantCoupledPlant:
         if not self._loop.ready():
             nan = np.full(shape, np.nan)
             return nan, nan.copy()
-        return self._loop.deflection().reshape(shape), self._loop.power().reshape(shape)
+        _, deflection, power = self.cuff_log(self._loop.state()[None])
+        return deflection[0], power[0]
 
     @property
     def cuff_loop(self) -> CuffLoop:
@@ -200,7 +201,7 @@ class CompliantCoupledPlant:
 
         A view, overwritten by the next evaluation: copy it to keep it (`cuff_log` reads rows).
         """
-        return self._loop._out_state
+        return self._loop.state()
 
     @staticmethod
     def cuff_log(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -3,7 +3,7 @@
 The implicit step evaluates the cuffs a few thousand times a run, and in Python each evaluation
 cost about 43 µs, almost all of it the per-call cost of some 110 small Pinocchio and numpy calls
 (the brace frames' placements and twists, log₃ and J_log₃, the springs). Here one call does it
-all in about 3 µs: the forward kinematics of the coupled model's revolute joints (placements
+all in about 5 µs: the forward kinematics of the coupled model's revolute joints (placements
 and local twists, Featherstone's recursion as Pinocchio's ``forwardKinematics``), the twelve
 brace frames, and the springs of `sim.cuffs.cuff_wrenches` (its docstring has the formulas),
 the soles switching on their force (`cuffs.sole_presses`). `tests/test_cuff_kernel.py` checks
@@ -189,12 +189,13 @@ def cuff_step(q, v, joints, frames, springs, soles, out_tau, out_state, pressing
         device[i] = wrench
     out_tau[:] = 0.0
     parents, axes = joints[0], joints[1]
-    for i in range(n):
-        for f in (2 * i, 2 * i + 1):
-            load = out_state[2, i] if f == 2 * i else device[i]
-            _add_torques(
-                rot, pos, parents, axes, f_joint[f], world[0][f], world[1][f], load, out_tau, work
-            )
+    for i in range(n):  # the child's wrench on its frame C, the device's on E
+        c, e = 2 * i, 2 * i + 1
+        child_load, device_load = out_state[2, i], device[i]
+        _add_torques(rot, pos, parents, axes, f_joint[c], world[0][c], world[1][c], child_load,
+                     out_tau, work)  # fmt: skip
+        _add_torques(rot, pos, parents, axes, f_joint[e], world[0][e], world[1][e], device_load,
+                     out_tau, work)  # fmt: skip
     return code
 
 

@@ -3,10 +3,11 @@
 The same model as `sim.cuffs.cuff_wrenches` (its docstring has the formulas), evaluated for
 the implicit step's inner loop, a few thousand times a run, by one compiled call
 (`sim.cuff_kernel.cuff_step`: the kinematics of both trees, the twelve brace frames and the
-springs, about 12 µs against 43 µs for the same in Pinocchio's SE3 algebra cuff by cuff and
+springs, about 5 µs against 43 µs for the same in Pinocchio's SE3 algebra cuff by cuff and
 numpy). What only the log needs (the child's wrench, deflection, dissipated power) is read
-from the last evaluation on request, once per logged row. `tests/test_cuffs.py` checks both
-forms agree, `tests/test_cuff_kernel.py` the kernel's kinematics against Pinocchio.
+from the last evaluation's `state` (`compliant.CompliantCoupledPlant.cuff_log`).
+`tests/test_cuffs.py` checks both forms agree, `tests/test_cuff_kernel.py` the kernel's
+kinematics against Pinocchio.
 """
 
 from __future__ import annotations
@@ -30,7 +31,6 @@ class CuffLoop:
     """
 
     def __init__(self, model: pin.Model, frames, stiffness, damping) -> None:
-        self.model = model
         self.cuffs = [(c, e) for c, e in frames]
         n = len(self.cuffs)
         ids = [f for pair in self.cuffs for f in pair]
@@ -81,18 +81,13 @@ class CuffLoop:
         """The kernel's joint and frame tables (`cuff_kernel.KinematicTables`)."""
         return self._joints, self._frames
 
-    def child_wrenches(self) -> np.ndarray:
-        """(n, 6) the last wrench on the child, in the child's brace frame (f [N], τ [N·m])."""
-        return self._out_state[2].copy()
+    def state(self) -> np.ndarray:
+        """The last evaluation's cuff state (4, n, 6); a view the next evaluation overwrites.
 
-    def deflection(self) -> np.ndarray:
-        """(n,) |p| of the last evaluation [m]."""
-        return np.linalg.norm(self._out_state[0, :, :3], axis=1)
-
-    def power(self) -> np.ndarray:
-        """(n,) the dampers' dissipated power of the last evaluation [W]."""
-        y_dot = self._out_state[1]
-        return np.sum(self._out_state[3] * y_dot * y_dot, axis=1)
+        y = (p [m], φ [rad]), ẏ, the child's wrench in its brace frame (f [N], τ [N·m]) and the
+        damping acting [N·s/m, N·m·s/rad].
+        """
+        return self._out_state
 
     def ready(self) -> bool:
         """Whether an evaluation has run."""

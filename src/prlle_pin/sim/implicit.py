@@ -158,10 +158,6 @@ class _Matrix:
         self.age = REFRESH_STEPS
 
 
-#: Whether a step may end on a correction it did not evaluate (`_settled`).
-SETTLE = True
-
-
 def _settled(unbalanced: float, previous: float) -> bool:
     """Whether the next iterate is within the tolerance, from this iteration's contraction.
 
@@ -171,7 +167,7 @@ def _settled(unbalanced: float, previous: float) -> bool:
     that is below `FORCE_TOLERANCE`.
     """
     theta = unbalanced / previous
-    return SETTLE and theta < 1.0 and theta / (1.0 - theta) * unbalanced <= FORCE_TOLERANCE
+    return theta < 1.0 and theta / (1.0 - theta) * unbalanced <= FORCE_TOLERANCE
 
 
 def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepStats, shift=None):
@@ -180,11 +176,11 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
     q̈₁ and the drives' s₁ are solved together (one linear solve per iteration), from a
     predicted q̈₁ and s₁ = s + hṡ, until the generalised force the iterate leaves
     unbalanced, M (f(q̈₁) − q̈₁), and the drives' update (weighted into the torque it makes)
-    are below `FORCE_TOLERANCE`. The prediction (`implicit_kernels.begin_step`): q̈ extrapolated
-    linearly, or q̈
-    plus ``shift`` (the reference acceleration's change over the step: the deviation from it
-    held), whichever came nearer the last step's q̈₁ (``stats.predictor``). The arithmetic
-    around each evaluation is compiled (`implicit_kernels`).
+    are below `FORCE_TOLERANCE`. The prediction (`implicit_kernels.begin_step`): q̈
+    extrapolated linearly, or q̈ plus ``shift`` (the reference acceleration's change over the
+    step: the deviation from it held), whichever came nearer the last step's q̈₁
+    (``stats.predictor``). The arithmetic around each evaluation is compiled
+    (`implicit_kernels`).
     """
     alpha_m, alpha_f, gamma, beta = scheme
     q, v, s, sdot, aux, acc, slope, s_slope = state
@@ -199,7 +195,7 @@ def _advance(f, matrix: _Matrix, state, h: float, j: int, scheme, stats: StepSta
     kernels.begin_step(q, v, acc, aux, slope, shift, which, h, matrix.packed, x, q0, v0, a0)
     c_q, c_v = h * h * beta * c, h * gamma * c
     drives = None if s is None else _DriveStep(s, sdot, s_slope, h)
-    x, used, q1, v1, acc1, out1, iteration = _iterate(
+    used, q1, v1, acc1, out1, iteration = _iterate(
         f, matrix, (x, q0, v0, c_q, c_v), drives, h, j, stats
     )
     if iteration > SLOW_ITERATIONS:
@@ -233,8 +229,8 @@ def _iterate(f, matrix: _Matrix, start, drives, h: float, j: int, stats: StepSta
     """Newton's iterations of one step from ``start`` = (x, q₀, q̇₀, c_q, c_v).
 
     Returns:
-        The next iterate, the accepted q̈₁, q₁, q̇₁, the last evaluation's q̈ and outputs, and
-        the number of evaluations.
+        The accepted q̈₁, q₁, q̇₁, the last evaluation's q̈ and outputs, and the number of
+        evaluations.
     """
     x, q0, v0, c_q, c_v = start
     x_next = np.empty_like(x)
@@ -277,7 +273,7 @@ def _iterate(f, matrix: _Matrix, start, drives, h: float, j: int, stats: StepSta
     else:
         stats.unconverged += 1
         stats.unbalanced = max(stats.unbalanced, float(unbalanced))
-    return x, used, q1, v1, acc1, out1, iteration
+    return used, q1, v1, acc1, out1, iteration
 
 
 def _plant_linear(plant, drives):

@@ -122,15 +122,6 @@ def correct_drives(x, acc1, s1, s_known, sdot1, h, mass, inverse, weight, x_next
 
 
 @nb.njit(cache=True)
-def distance(a, b):
-    """Max |a − b|."""
-    worst = 0.0
-    for i in range(a.shape[0]):
-        worst = max(worst, abs(a[i] - b[i]))
-    return worst
-
-
-@nb.njit(cache=True)
 def pid_torque(state, limit, out):
     """The torque loops' delivered torques, saturated (`actuator.ActuatorBank.torque`)."""
     for i in range(out.shape[0]):
@@ -209,38 +200,6 @@ def loop_feedback(total, ex, cx, upper_e, upper_c, terms, gains, ref_q, ref_v):
             total[1, ex[a], ex[b]] -= exo_v
             total[1, cx[a], ex[b]] += exo_v
             total[1, cx[a], cx[b]] += m_c * gains[4, b]
-
-
-@nb.njit(cache=True)
-def split_ideal(tau_ctc, child, foot_e, foot_c, feed, qe, ve, gains, ex, cx, out, force):
-    """`active_loop.ActiveLoop.split` and the plant's force for ideal drives, in one call.
-
-    τ_ref = C (τ_CTC − Jᵀf_e) + feed (zero off the motors); τ_exo = τ_ref at the motors and
-    −k q_e − d q̇_e at the passive joints; τ_child = τ_child,CTC − Jᵀf_c − τ_exo; the plant's
-    generalised force: τ_exo at the device's joints, τ_child at the child's, added to
-    ``force``.
-
-    Args:
-        tau_ctc: The device's computed torque [N·m].
-        child: The child's computed torque [N·m].
-        foot_e: The ground's Jᵀf on the device's internal model [N·m].
-        foot_c: On the child's [N·m].
-        feed: The rotors' feed-forward [N·m].
-        qe: The device's joint angles [rad].
-        ve: Its rates [rad/s].
-        gains: (4, n) rows C, the passive spring [N·m/rad] and damper [N·m·s/rad], 1 at a motor.
-        ex: (n,) the device's joints in the plant's order.
-        cx: (n,) the child's.
-        out: (3, n) written: τ_exo, τ_child, τ_ref [N·m].
-        force: (nv,) the ground's Jᵀf on the plant less the pelvis's Δh [N·m], added to.
-    """
-    for i in range(ex.shape[0]):
-        motor = gains[3, i] != 0.0
-        ref = gains[0, i] * (tau_ctc[i] - foot_e[i]) + feed[i] if motor else 0.0
-        exo = ref if motor else -gains[1, i] * qe[i] - gains[2, i] * ve[i]
-        out[0, i], out[1, i], out[2, i] = exo, child[i] - foot_c[i] - exo, ref
-        force[ex[i]] += exo
-        force[cx[i]] += out[1, i]
 
 
 @nb.njit(cache=True)

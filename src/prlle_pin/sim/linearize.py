@@ -111,10 +111,8 @@ class LoopLinearization:
                 drive_input[self.cx[m], i] = -1.0
             self.drive_input = drive_input
             # τ itself, ∫e through K_i, the derivative filter through K_d ω_c (`ActuatorBank`)
-            ones = np.ones(bank.n)
-            self.drive_weight = np.concatenate(
-                [ones, bank._ki * ones, np.abs(bank._kd * bank._cutoff) * ones]
-            )
+            _, ki, kd, cutoff = bank.gains[:4]
+            self.drive_weight = np.concatenate([np.ones(bank.n), ki, np.abs(kd * cutoff)])
 
     def __call__(self, q: np.ndarray) -> Linear:
         """The derivatives of f at the plant's q [rad]."""

@@ -110,22 +110,6 @@ def _carried_motion(q, v, a, gravity, centre) -> tuple[np.ndarray, np.ndarray]:
     return twist, accel
 
 
-def _carried_motion_pinocchio(q, v, a, gravity, centre) -> tuple[np.ndarray, np.ndarray]:
-    """`_carried_motion` by Pinocchio's forward kinematics, row by row (its check)."""
-    model = pin.Model()
-    jid = model.addJoint(0, pin.JointModelSphericalZYX(), pin.SE3(np.eye(3), centre), "r")
-    model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
-    data = model.createData()
-    shift = pin.SE3(np.eye(3), -centre)  # the carried frame in the joint's
-    twist, accel = np.zeros((len(q), 6)), np.zeros((len(q), 6))
-    for j in range(len(q)):
-        pin.forwardKinematics(model, data, q[j], v[j], a[j])
-        twist[j] = shift.actInv(data.v[1]).vector
-        accel[j] = shift.actInv(data.a[1]).vector
-        accel[j, :3] -= data.oMi[1].rotation.T @ gravity[j]
-    return twist, accel
-
-
 class PelvisRoot:
     """The pelvis's prescribed root motion on RK4's half-step grid t = j·dt/2.
 
@@ -151,8 +135,8 @@ class PelvisRoot:
     def base_motion(self, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The motion of the frame the root carries about ``centre`` [m], at every half-step.
 
-        Its twist and spatial acceleration (−g folded in), each (2n+1, 6), in its own axes; by
-        Pinocchio on the root joint alone (`RootedDynamics.base_motion`); kept per centre.
+        Its twist and spatial acceleration (−g folded in), each (2n+1, 6), in its own axes
+        (`_carried_motion`; for `RootedDynamics.base_motion`), kept per centre.
         """
         key = tuple(np.round(centre, 12))
         cache = self.__dict__.setdefault("_bases", {})

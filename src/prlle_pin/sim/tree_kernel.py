@@ -17,12 +17,12 @@ import pinocchio as pin
 
 
 class KinematicTables:
-    """The coupled model's revolute joints and brace frames as arrays for the kernel.
+    """A model's revolute joints (and some of its frames) as arrays for the kernels.
 
     Args:
         model: A model of one-degree-of-freedom revolute joints (RX, RY, RZ), configuration
             and velocity of joint i at index i − 1.
-        frames: Frame ids, child then device per cuff.
+        frames: Frame ids (the brace frames: child then device per cuff), or none.
 
     Raises:
         ValueError: Another kind of joint.
@@ -197,19 +197,15 @@ def point_forces(q, parents, axes, rotations, translations, bodies, points, forc
     rot, pos, twist = np.empty((nj, 3, 3)), np.empty((nj, 3)), np.empty((nj, 6))
     kinematics(q, np.zeros(nj - 1), parents, axes, rotations, translations, rot, pos, twist)
     out[:] = 0.0
-    at, arm, axis, tmp = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    work, world, at, wrench = np.empty((5, 3)), np.eye(3), np.empty(3), np.zeros(6)
     for i in range(bodies.shape[0]):
         joint = bodies[i]
         if joint <= 0:
             continue
-        _mv(rot[joint], points[i], tmp)
-        _add(pos[joint], tmp, at)
-        while joint > 0:  # τ_k = a_kᵀ ((p − p_k) × f)
-            _mv(rot[joint], axes[joint], axis)
-            _sub(at, pos[joint], arm)
-            _cross(arm, forces[i], tmp)
-            out[joint - 1] += axis[0] * tmp[0] + axis[1] * tmp[1] + axis[2] * tmp[2]
-            joint = parents[joint]
+        _mv(rot[joint], points[i], at)
+        _add(pos[joint], at, at)
+        wrench[:3] = forces[i]  # in the world's axes, about its point of application
+        _add_torques(rot, pos, parents, axes, joint, world, at, wrench, out, work)
 
 
 def inertia_table(model: pin.Model) -> np.ndarray:

@@ -231,8 +231,11 @@ class FootLoad:
             self._grid = (grid, points, loaded)
         return self._grid[1], self._grid[2]
 
-    def _packed_grid(self, grid: LoadGrid) -> tuple:
-        """Every foot's ankle, CoP (in the ankle's frame) and force per half-step, as arrays."""
+    def packed(self, grid: LoadGrid) -> tuple:
+        """(ankles, CoP per half-step in each ankle's frame, force per half-step) as arrays.
+
+        For `tree_kernel.point_forces` (the rows of half-step j: ``points[j]``, ``forces[j]``).
+        """
         if self._packed[0] is not grid:
             points, _loaded = self._points(grid)
             sides = [s for s in grid.force if s in self.ankles]
@@ -241,13 +244,6 @@ class FootLoad:
             force = np.ascontiguousarray(np.stack([grid.force[s] for s in sides], axis=1))
             self._packed = (grid, (bodies, at, force))
         return self._packed[1]
-
-    def packed(self, grid: LoadGrid) -> tuple:
-        """(ankles, CoP per half-step in each ankle's frame, force per half-step) as arrays.
-
-        For `tree_kernel.point_forces` (the rows of half-step j: ``points[j]``, ``forces[j]``).
-        """
-        return self._packed_grid(grid)
 
     def generalized_at(self, q: np.ndarray, grid: LoadGrid, j: int) -> np.ndarray:
         """Σ Jᵀf [N·m] of the ground forces at half-step j of a `LoadGrid`, configuration q.
@@ -259,7 +255,7 @@ class FootLoad:
         """
         if self._tables is None or not grid.force:
             return self.pinocchio_generalized_at(q, grid, j)
-        bodies, at, force = self._packed_grid(grid)
+        bodies, at, force = self.packed(grid)
         out = np.empty(self.model.nv)
         point_forces(q, *self._tables, bodies, at[j], force[j], out)
         return out
